@@ -10,6 +10,8 @@
     f16sim linearize --airspeed V --altitude H [...] --out DIR [--actuators] [--sensors]
                                                                              + A, B, C, D files
     f16sim export-ssp [SCENARIO] [--out FILE.ssp]                            SSP 1.0 archive
+    f16sim campaign SCENARIO [--runs N] [--seed S] [--workers K] [--scheduler ADDRESS] [--serial]
+                    [--format csv|parquet] [--out DIR] [--no-plots]          Monte Carlo on Dask
 """
 from __future__ import annotations
 
@@ -151,6 +153,34 @@ def _export_ssp(args) -> int:
     return 0
 
 
+def _campaign(args) -> int:
+    from .campaign import run_campaign, summary
+    from .profiles import ScenarioError
+    from .run import ProgressBar
+
+    bar = ProgressBar(f"{args.scenario}", force=args.progress)
+
+    def progress(done: int, failed: int, total: int) -> None:
+        bar.label = f"{args.scenario}: {done}/{total} runs, {failed} failed"
+        bar(done / total)
+
+    try:
+        result = run_campaign(args.scenario, runs=args.runs, seed=args.seed, workers=args.workers,
+                              scheduler=args.scheduler, serial=args.serial, fmt=args.format, out=args.out,
+                              build_dir=args.build_dir, plots=not args.no_plots, progress=progress)
+    except ScenarioError as exc:
+        bar.close()
+        print(f"f16sim campaign: {exc}", file=sys.stderr)
+        return 2
+    bar.close()
+    for record in result.records:
+        if record["status"] == "failed":
+            print(f"run {record['run']} failed: {record['error'].splitlines()[0]}", file=sys.stderr)
+    print(summary(result))
+    print(f"results: {result.folder}")
+    return 130 if result.interrupted else (1 if result.failed else 0)
+
+
 def _add_trim_arguments(p, out_required: bool) -> None:
     p.add_argument("--airspeed", type=float, required=True, help="airspeed V (m/s)")
     p.add_argument("--altitude", type=float, required=True, help="geometric altitude h (m)")
@@ -213,6 +243,22 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, help="archive to write (default <scenario>.ssp)")
     p.add_argument("--build-dir", type=Path, default=build.DEFAULT_BUILD_DIR, help="where FMUs are built")
     p.set_defaults(handler=_export_ssp)
+
+    p = commands.add_parser("campaign", help="Monte Carlo: many runs of a scenario with drawn seeds and "
+                                             "dispersed parameters, on Dask (docs/campaign.md)")
+    p.add_argument("scenario", help="bundled name or TOML file with [campaign] / [dispersions]")
+    p.add_argument("--runs", type=int, help="number of runs (default: [campaign] runs)")
+    p.add_argument("--seed", type=int, help="campaign seed (default: [campaign] seed)")
+    p.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
+    p.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://host:8786")
+    p.add_argument("--serial", action="store_true", help="all runs in this process, without Dask")
+    p.add_argument("--format", choices=["csv", "parquet"], default="csv",
+                   help="metrics table format (parquet needs pyarrow: pip install 'f16sim[parquet]')")
+    p.add_argument("--out", type=Path, help="folder (default runs/<timestamp>-<scenario>-campaign/)")
+    p.add_argument("--no-plots", action="store_true", help="no percentile-band plots")
+    p.add_argument("--build-dir", type=Path, default=build.DEFAULT_BUILD_DIR, help="where FMUs are built")
+    p.add_argument("--progress", action="store_true", help="show the progress bar even without a terminal")
+    p.set_defaults(handler=_campaign)
 
     args = parser.parse_args(argv)
     return args.handler(args)

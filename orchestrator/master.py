@@ -97,6 +97,18 @@ class FmiComponent:
         errors = self.instance.errors()
         raise StepFailure(self.name, errors[-1] if errors else f"{call} returned an error status")
 
+    def reset(self) -> None:
+        """fmi2Reset: back to the state right after instantiation (the suite's FMUs re-create their
+        model object), ready for another initialize(); the log of the previous run is dropped."""
+        self.instance.messages.clear()
+        try:
+            self.instance.slave.reset()
+        except Exception as exc:  # fmpy raises for a non-OK status
+            errors = self.instance.errors()
+            raise StepFailure(self.name, f"fmi2Reset refused: {errors[-1] if errors else exc}") from exc
+        self.instance.messages.clear()
+        self.instance.time = 0.0
+
     def close(self) -> None:
         self.instance.close()
 
@@ -184,7 +196,8 @@ def simulate(system: SystemDescription, fmu_paths: dict[str, Path] | None, *,
              record: dict[str, list[str]] | None = None, decimation: int = 1,
              stop_conditions: list[StopCondition] = (), stop_on_nan: bool = True,
              mode: str = "fmi", scheme: str = "gauss-seidel",
-             progress: Callable[[float], None] | None = None) -> RunResult:
+             progress: Callable[[float], None] | None = None,
+             instances: dict[str, FmiComponent] | None = None) -> RunResult:
     """Run `system` for `duration` s at `step` s.
 
     fmu_paths: model name -> .fmu (mode "fmi"); ignored in mode "monolithic".
@@ -193,6 +206,10 @@ def simulate(system: SystemDescription, fmu_paths: dict[str, Path] | None, *,
     record: per component, the outputs to record (default: every Real output).
     stop_conditions: checked after every step; stop_on_nan: stop when a recorded value is NaN.
     A failure part-way returns what was recorded, with the reason and the time.
+    instances: component name -> an FmiComponent already instantiated (mode "fmi"; fmu_paths is
+    then not used): each is reset (fmi2Reset) before the run and left open afterwards, so that
+    many runs reuse one instantiation (a Monte Carlo campaign, orchestrator/campaign.py). A reused
+    instance gives the same run as a fresh one, bit for bit (tests/test_campaign.py).
     """
     if scheme not in SCHEMES:
         raise ValueError(f"scheme = {scheme!r}: expected one of {SCHEMES}")
@@ -202,16 +219,27 @@ def simulate(system: SystemDescription, fmu_paths: dict[str, Path] | None, *,
     n_steps = int(round(duration / step))
     if not math.isclose(n_steps * step, duration, rel_tol=1e-9):
         raise ValueError(f"duration = {duration} s is not a whole number of steps of {step} s")
+    reused = instances is not None
+    if reused:
+        missing = sorted(set(system.components) - set(instances))
+        if mode != "fmi" or missing:
+            raise ValueError(f"instances: expected an FmiComponent for every component in mode 'fmi'; "
+                             f"mode = {mode!r}, missing: {', '.join(missing) or 'none'}")
     components = {}
     try:
         for name, model in system.components.items():
-            components[name] = (FmiComponent(name, fmu_paths[model]) if mode == "fmi"
-                                else InProcessComponent(name, model))
+            if reused:
+                components[name] = instances[name]
+                components[name].reset()
+            else:
+                components[name] = (FmiComponent(name, fmu_paths[model]) if mode == "fmi"
+                                     else InProcessComponent(name, model))
         return _run(system, components, n_steps, step, start_time, commands, parameters or {},
                     record, decimation, stop_conditions, stop_on_nan, scheme, progress)
     finally:
-        for c in components.values():
-            c.close()
+        if not reused:  # reused instances belong to the caller
+            for c in components.values():
+                c.close()
 
 
 def _real_outputs(component) -> list[str]:

@@ -60,6 +60,13 @@
     nan = true
     alpha_max_deg = 30.0             # envelope; omit for none
     load_factor_max = 9.0
+
+    [campaign]                       # optional: a Monte Carlo campaign (f16sim campaign, docs/campaign.md)
+    runs = 100
+    seed = 2026                      # the campaign seed; run i draws from (seed, i)
+    signals = ["Airframe.alpha"]     # saved for every run and drawn with percentile bands
+    [dispersions.Airframe]           # per run, a parameter drawn from a distribution (SI)
+    mass = { normal = [9000.0, 270.0] }          # or { uniform = [low, high] }, { list = [a, b] }
 """
 from __future__ import annotations
 
@@ -68,6 +75,7 @@ import tomllib
 from dataclasses import dataclass, field
 from importlib.resources import files
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..fmus.airframe.core import EARTH_RADIUS, InitialCondition, document_scenario_commands
 from ..fmus.build import FMU_FOLDERS
@@ -75,11 +83,15 @@ from .master import SCHEMES, StopCondition
 from .profiles import DEG, Profile, ScenarioError, build_profile, split_unit
 from .system import ACTUATOR_CHANNELS, SystemDescription, f16_system
 
+if TYPE_CHECKING:
+    from .campaign import CampaignSpec
+
 # The bundled scenarios: the repository's scenarios/ folder, installed as package data.
 SCENARIO_DIR = Path(str(files("f16sim.scenarios")))
 
 TOP_KEYS = {"name", "description", "duration", "step", "scheme", "base_commands", "initial_condition",
-            "trim", "commands", "turbulence", "sensors", "parameters", "recording", "stop", "controller"}
+            "trim", "commands", "turbulence", "sensors", "parameters", "recording", "stop", "controller",
+            "campaign", "dispersions"}  # the last two: Monte Carlo campaigns (orchestrator/campaign.py)
 CONTROLLER_KEYS = {"model", "name", "inputs", "outputs", "parameters"}
 INITIAL_KEYS = {  # key -> (Airframe parameter, factor to SI)
     "airspeed": ("initial_airspeed", 1.0), "alpha_deg": ("initial_alpha", DEG),
@@ -114,6 +126,7 @@ class Scenario:
     stop_conditions: list[StopCondition]
     stop_on_nan: bool
     source: dict = field(default_factory=dict)  # the TOML as read, for the run record
+    campaign: "CampaignSpec | None" = None  # [campaign] and [dispersions] (orchestrator/campaign.py)
 
     def resolved(self) -> dict:
         """What the run record stores: the scenario as read and the parameter values it set."""
@@ -267,11 +280,17 @@ def from_dict(data: dict, base_dir: Path = Path("."), default_name: str = "scena
         conditions.append(StopCondition("Airframe.load_factor", lambda n: abs(n) > n_max,
                                         f"|load factor| > {n_max} (envelope)"))
 
+    campaign = None
+    if "campaign" in data or "dispersions" in data:
+        from .campaign import campaign_spec
+
+        campaign = campaign_spec(data.get("campaign", {}), data.get("dispersions", {}), variables,
+                                 signals)
     return Scenario(
         name=str(data.get("name", default_name)), description=str(data.get("description", "")),
         duration=duration, step=step, scheme=scheme, system=system, parameters=parameters,
         commands=commands, decimation=decimation, signals=signals, stop_conditions=conditions,
-        stop_on_nan=bool(stop.get("nan", True)), source=data)
+        stop_on_nan=bool(stop.get("nan", True)), source=data, campaign=campaign)
 
 
 def _with_controller(table, system: SystemDescription) -> SystemDescription:
