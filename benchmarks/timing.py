@@ -61,7 +61,7 @@ def report(results: dict[str, list[float]], steps: int | dict[str, int]) -> None
     for label, times in results.items():
         n = steps[label] if isinstance(steps, dict) else steps
         per_step = statistics.median(times) / n
-        print(f"{label:>13}: {per_step * 1e6:8.2f} us/step  real-time factor {H / per_step:8.1f}  "
+        print(f"{label:>16}: {per_step * 1e6:8.2f} us/step  real-time factor {H / per_step:8.1f}  "
               f"(median of {len(times)} x {n} steps; min {min(times) / n * 1e6:.2f} us)")
     if "core" in results and "FMU via fmpy" in results:
         ratios = [f / c for f, c in zip(results["FMU via fmpy"], results["core"])]

@@ -92,8 +92,8 @@ def source_files(folder: str, source_root: Path = FMUS_DIR) -> list[Path]:
     files = []
     for sub in (COMMON, folder):
         root = source_root / sub
-        files += [f for f in sorted(root.rglob("*"))
-                  if f.is_file() and "__pycache__" not in f.parts and f.suffix in (".py", ".md")]
+        files += [f for f in sorted(root.rglob("*")) if f.is_file() and "__pycache__" not in f.parts
+                  and f.suffix in (".py", ".md", ".dml")]  # .dml: DaveML data (airframe/data)
     return files
 
 

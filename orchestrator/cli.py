@@ -5,7 +5,7 @@
     f16sim list-scenarios                                                    the bundled scenarios
     f16sim describe [FMU ...]                                                variables with units
     f16sim build-fmus [--out DIR] [--force] [NAME ...]                       build the FMUs
-    f16sim trim --airspeed V --altitude H [--gamma-deg G] [--turn-rate-deg-s W] [--out DIR]
+    f16sim trim --airspeed V --altitude H [--gamma-deg G] [--turn-rate-deg-s W] [--aircraft A] [--out DIR]
                                                                              trim and modes
     f16sim linearize --airspeed V --altitude H [...] --out DIR [--actuators] [--sensors]
                                                                              + A, B, C, D files
@@ -103,15 +103,19 @@ def _describe(args) -> int:
 
 def _trim(args) -> int:
     from .linearize import linearize, modes, modes_report, save_modes, with_actuators, with_sensors
+    from ..fmus.airframe.aircraft_data import F16_DOCUMENT
+    from ..fmus.airframe.data_sets import build_aircraft
+    from ..fmus.common.errors import ParameterError
     from .trim import DEG, FlightCondition, TrimError, save_trim, trim
 
     try:
+        aircraft = build_aircraft(args.aircraft, F16_DOCUMENT, args.cg_position)
         result = trim(FlightCondition(
             airspeed=args.airspeed, altitude=args.altitude, flight_path_angle=args.gamma_deg * DEG,
             turn_rate=args.turn_rate_deg_s * DEG,
             sideslip=None if args.sideslip_deg is None else args.sideslip_deg * DEG,
-            nozzle_pitch=args.nozzle_pitch_deg * DEG, alpha_max=args.alpha_max_deg * DEG))
-    except TrimError as exc:
+            nozzle_pitch=args.nozzle_pitch_deg * DEG, alpha_max=args.alpha_max_deg * DEG), aircraft)
+    except (TrimError, ParameterError) as exc:
         print(f"f16sim {args.command}: {exc}", file=sys.stderr)
         return 2
     print(result.report())
@@ -182,6 +186,9 @@ def _campaign(args) -> int:
 
 
 def _add_trim_arguments(p, out_required: bool) -> None:
+    from ..fmus.airframe.data_sets import DATA_SETS
+    from ..fmus.airframe.nasa_f16 import REFERENCE_CG
+
     p.add_argument("--airspeed", type=float, required=True, help="airspeed V (m/s)")
     p.add_argument("--altitude", type=float, required=True, help="geometric altitude h (m)")
     p.add_argument("--gamma-deg", type=float, default=0.0, help="flight-path angle (deg, climb > 0)")
@@ -190,6 +197,10 @@ def _add_trim_arguments(p, out_required: bool) -> None:
     p.add_argument("--sideslip-deg", type=float, help="steady sideslip (deg) instead of coordinated")
     p.add_argument("--nozzle-pitch-deg", type=float, default=0.0, help="fixed nozzle pitch (deg)")
     p.add_argument("--alpha-max-deg", type=float, default=25.0, help="alpha bound (deg)")
+    p.add_argument("--aircraft", choices=DATA_SETS, default="document",
+                   help="aircraft data set (default: document)")
+    p.add_argument("--cg-position", type=float, default=REFERENCE_CG,
+                   help="nasa_f16: CG position, fraction of the MAC (default 0.35)")
     p.add_argument("--out", type=Path, required=out_required,
                    help="folder for trim.json, modes.json/.csv, linear_model.npz/.mat")
     p.set_defaults(handler=_trim)

@@ -139,8 +139,8 @@ class FmuInstance:
         except KeyError:
             raise KeyError(f"{self.name} has no variable {name!r}") from None
 
-    def set(self, values: dict[str, float | int | bool]) -> None:
-        """Set variables by name (Real, Integer or Boolean, as declared)."""
+    def set(self, values: dict[str, float | int | bool | str]) -> None:
+        """Set variables by name (Real, Integer, Boolean or String, as declared)."""
         by_type: dict[str, tuple[list[int], list]] = {}
         for name, value in values.items():
             v = self._variable(name)
@@ -148,14 +148,14 @@ class FmuInstance:
             refs.append(v.valueReference)
             vals.append(value)
         setters = {"Real": self._slave.setReal, "Integer": self._slave.setInteger,
-                   "Boolean": self._slave.setBoolean}
+                   "Boolean": self._slave.setBoolean, "String": self._slave.setString}
         for kind, (refs, vals) in by_type.items():
             self._call(setters[kind], refs, vals)
 
     def get(self, *names: str) -> list:
         """Values of the named variables, in order."""
         getters = {"Real": self._slave.getReal, "Integer": self._slave.getInteger,
-                   "Boolean": self._slave.getBoolean}
+                   "Boolean": self._slave.getBoolean, "String": self._slave.getString}
         out = []
         for name in names:
             v = self._variable(name)

@@ -267,7 +267,8 @@ def with_sensors(lin: LinearModel, accelerometer=ACCELEROMETER, gyroscope=GYROSC
 class Mode:
     """One eigenvalue (one of a complex pair) and what it is."""
 
-    name: str  # short period, phugoid, height mode, Dutch roll, roll subsidence, spiral
+    name: str  # short period (or its split real roots), phugoid, height mode, Dutch roll, roll
+    #            subsidence, spiral
     eigenvalue: complex  # 1/s
     natural_frequency: float  # |lambda| (rad/s)
     damping_ratio: float  # -Re / |lambda| (-); 1 or -1 for a real root
@@ -304,12 +305,20 @@ def modes(lin: LinearModel) -> list[Mode]:
     lat = [m for m in found if m[1] < 0.5]
     named = []
     lon_osc = sorted((m for m in lon if abs(m[0].imag) > 0), key=lambda m: -abs(m[0]))
-    for m, name in zip(lon_osc, ("short period", "phugoid")):
+    lon_real = sorted((m for m in lon if m[0].imag == 0), key=lambda m: -abs(m[0]))
+    fast_real = [m for m in lon_real if abs(m[0]) >= 0.05]
+    # A statically unstable airframe (NASA's F-16 at 35 % MAC) has no short-period pair: its short
+    # period has split into two real roots, one of them the pitch divergence; the one pair left is
+    # the phugoid.
+    split = len(lon_osc) == 1 and len(fast_real) >= 2
+    for m, name in zip(lon_osc, ("phugoid",) if split else ("short period", "phugoid")):
         named.append((name, *m))
     for m in lon_osc[2:]:
         named.append(("slow coupled oscillation", *m))  # in a turn: spiral and height mode
-    for m in sorted((m for m in lon if m[0].imag == 0), key=lambda m: -abs(m[0])):
-        named.append(("height mode" if abs(m[0]) < 0.05 else "longitudinal real root", *m))
+    for i, m in enumerate(lon_real):
+        name = ("short period, real root" if split and i < 2 else
+                "height mode" if abs(m[0]) < 0.05 else "longitudinal real root")
+        named.append((name, *m))
     for m in (m for m in lat if abs(m[0].imag) > 0):
         named.append(("Dutch roll", *m))
     lat_real = sorted((m for m in lat if m[0].imag == 0), key=lambda m: -abs(m[0]))

@@ -133,7 +133,8 @@ class InProcessComponent:
         for name, value in {**parameters, **inputs}.items():
             ref = self._refs([name])
             kind = type(self.variables[name]).__name__
-            {"Real": s.set_real, "Integer": s.set_integer, "Boolean": s.set_boolean}[kind](ref, [value])
+            {"Real": s.set_real, "Integer": s.set_integer, "Boolean": s.set_boolean,
+             "String": s.set_string}[kind](ref, [value])
         s.exit_initialization_mode()
         self._raise_logged_error()
 

@@ -39,6 +39,7 @@ UNIT_SUFFIXES: dict[str, tuple[float, str]] = {
     "rad": (1.0, "rad"),
     "N": (1.0, "N"),
     "kN": (1e3, "N"),
+    "pct": (0.01, "1"),  # throttle in per cent of the lever's travel
 }
 
 PROFILE_KEYS: dict[str, dict[str, bool]] = {  # type -> key -> required

@@ -7,6 +7,8 @@
     scheme = "gauss-seidel"          # or "jacobi"
     base_commands = "document"       # "document": elevator holding alpha0, thrust = drag0; "zero";
                                      # "trim" (the default with initial_condition = "trim")
+    aircraft = "document"            # the Airframe's data set: "document" or "nasa_f16" (NASA's
+                                     # DaveML F-16; its engine takes [commands.throttle_pct])
 
     [initial_condition]              # the airframe's initial state; angles in deg, SI otherwise
     airspeed = 200.0                 # m/s
@@ -81,7 +83,7 @@ from ..fmus.airframe.core import EARTH_RADIUS, InitialCondition, document_scenar
 from ..fmus.build import FMU_FOLDERS
 from .master import SCHEMES, StopCondition
 from .profiles import DEG, Profile, ScenarioError, build_profile, split_unit
-from .system import ACTUATOR_CHANNELS, SystemDescription, f16_system
+from .system import ACTUATOR_CHANNELS, COMMAND_CHANNELS, COMMAND_UNITS, SystemDescription, f16_system
 
 if TYPE_CHECKING:
     from .campaign import CampaignSpec
@@ -89,8 +91,9 @@ if TYPE_CHECKING:
 # The bundled scenarios: the repository's scenarios/ folder, installed as package data.
 SCENARIO_DIR = Path(str(files("f16sim.scenarios")))
 
-TOP_KEYS = {"name", "description", "duration", "step", "scheme", "base_commands", "initial_condition",
-            "trim", "commands", "turbulence", "sensors", "parameters", "recording", "stop", "controller",
+TOP_KEYS = {"name", "description", "duration", "step", "scheme", "base_commands", "aircraft",
+            "initial_condition", "trim", "commands", "turbulence", "sensors", "parameters", "recording",
+            "stop", "controller",
             "campaign", "dispersions"}  # the last two: Monte Carlo campaigns (orchestrator/campaign.py)
 CONTROLLER_KEYS = {"model", "name", "inputs", "outputs", "parameters"}
 INITIAL_KEYS = {  # key -> (Airframe parameter, factor to SI)
@@ -168,6 +171,10 @@ def _parameter_value(where: str, variable, value):
         if isinstance(value, bool) or not isinstance(value, int):
             raise ScenarioError(f"{where} = {value!r}: expected an integer")
         return value
+    if kind == "String":
+        if not isinstance(value, str):
+            raise ScenarioError(f"{where} = {value!r}: expected a string")
+        return value
     return _number(where, value)
 
 
@@ -213,6 +220,11 @@ def from_dict(data: dict, base_dir: Path = Path("."), default_name: str = "scena
                                 f"its parameters: {', '.join(known)}")
         parameters[component][name] = _parameter_value(where, v, value)
 
+    if "aircraft" in data:
+        from ..fmus.airframe.data_sets import DATA_SETS
+        if data["aircraft"] not in DATA_SETS:
+            raise ScenarioError(f"aircraft = {data['aircraft']!r}: expected one of {', '.join(DATA_SETS)}")
+        set_parameter("Airframe", "aircraft", data["aircraft"], "aircraft")
     initial = data.get("initial_condition", {})
     trimmed = initial == "trim"
     if trimmed:
@@ -323,6 +335,8 @@ def _trim(table, parameters: dict[str, dict], set_parameter) -> dict[str, float]
     """Trim for the [trim] condition with the scenario's airframe parameters; set the Airframe's
     initial state and the Actuators' initial positions to it; return the trim positions (SI)."""
     from ..fmus.airframe.aircraft_data import F16_DOCUMENT, FIELD_NAMES, STANDARD_GRAVITY, AircraftData
+    from ..fmus.airframe.data_sets import build_aircraft
+    from ..fmus.airframe.nasa_f16 import REFERENCE_CG
     from ..fmus.common.errors import ParameterError
     from .trim import FlightCondition, TrimError, trim
 
@@ -335,7 +349,9 @@ def _trim(table, parameters: dict[str, dict], set_parameter) -> dict[str, float]
     condition = {TRIM_KEYS[k][0]: _number(f"trim.{k}", v) * TRIM_KEYS[k][1] for k, v in table.items()}
     airframe = parameters["Airframe"]
     try:
-        aircraft = AircraftData(**{f: airframe.get(f, getattr(F16_DOCUMENT, f)) for f in FIELD_NAMES})
+        data = AircraftData(**{f: airframe.get(f, getattr(F16_DOCUMENT, f)) for f in FIELD_NAMES})
+        aircraft = build_aircraft(airframe.get("aircraft", "document"), data,
+                                  airframe.get("cg_position", REFERENCE_CG), airframe.get("aero_model", ""))
         result = trim(FlightCondition(**condition), aircraft, airframe.get("gravity", STANDARD_GRAVITY))
     except (TrimError, ParameterError) as exc:
         raise ScenarioError(f"trim: {exc}") from None
@@ -346,47 +362,53 @@ def _trim(table, parameters: dict[str, dict], set_parameter) -> dict[str, float]
         set_parameter("Airframe", f"initial_{name}", value, "trim")
     # The actuators start at rest at the trim positions whatever the commands do at t = 0.
     set_parameter("Actuators", "initial_position_from_command", False, "trim")
-    for channel, value in result.controls.items():
-        set_parameter("Actuators", f"{channel}_initial_position", value, "trim")
+    for channel in ACTUATOR_CHANNELS:
+        set_parameter("Actuators", f"{channel}_initial_position", result.controls[channel], "trim")
     return result.controls
 
 
 def _commands(data: dict, base_dir: Path, airframe_parameters: dict,
               trim_controls: dict[str, float] | None = None) -> dict[str, Profile]:
-    """Base commands (constant) plus the profiles of [commands], per actuator channel, in SI."""
+    """Base commands (constant) plus the profiles of [commands], per command channel, in SI."""
+    aircraft = airframe_parameters.get("aircraft", "document")
     base_kind = data.get("base_commands", "document" if trim_controls is None else "trim")
     if base_kind == "trim":
         if trim_controls is None:
             raise ScenarioError('base_commands = "trim": needs initial_condition = "trim"')
-        base = dict(trim_controls)
+        base = {"throttle": 0.0, **trim_controls}
+    elif base_kind == "document" and aircraft != "document":
+        raise ScenarioError(f'base_commands = "document": the document\'s set-up commands are those of '
+                            f'the document aircraft, not of aircraft = {aircraft!r}; use '
+                            f'initial_condition = "trim" or base_commands = "zero"')
     elif base_kind == "document":
         ic = InitialCondition(**{f.removeprefix("initial_"): v for f, v in airframe_parameters.items()
                                  if f.startswith("initial_")})
         from ..fmus.environment.atmosphere import isa
         h = -ic.z_D
         base = document_scenario_commands(isa(EARTH_RADIUS * h / (EARTH_RADIUS + h)).density, initial=ic)
+        base["throttle"] = 0.0  # the document's engine is the thrust channel
     elif base_kind == "zero":
-        base = {c: 0.0 for c in ACTUATOR_CHANNELS}
+        base = {c: 0.0 for c in COMMAND_CHANNELS}
         base["thrust"] = 1.0  # the thrust actuator's lower limit
     else:
         raise ScenarioError(f"base_commands = {base_kind!r}: expected 'document', 'zero' or 'trim'")
-    commands = {c: Profile(c, "N" if c == "thrust" else "rad", (lambda v: lambda t: v)(base[c]))
-                for c in ACTUATOR_CHANNELS}
+    commands = {c: Profile(c, COMMAND_UNITS[c], (lambda v: lambda t: v)(base[c])) for c in COMMAND_CHANNELS}
     table = data.get("commands", {})
     if not isinstance(table, dict):
         raise ScenarioError(f"commands = {table!r}: expected tables like [commands.elevator_deg]")
     seen = {}
     for key, spec in table.items():
         channel = split_unit(key)[0]
-        if channel not in ACTUATOR_CHANNELS:
+        if channel not in COMMAND_CHANNELS:
             raise ScenarioError(f"commands.{key}: unknown channel {channel!r}; channels: "
-                                f"{', '.join(ACTUATOR_CHANNELS)}")
+                                f"{', '.join(COMMAND_CHANNELS)}")
         if channel in seen:
             raise ScenarioError(f"commands.{key}: channel {channel!r} already set by commands.{seen[channel]}")
         seen[channel] = key
         profile = build_profile(key, spec, base_dir, base[channel])
         if profile.unit != commands[channel].unit:
             raise ScenarioError(f"commands.{key}: channel {channel!r} takes {commands[channel].unit}-based "
-                                f"units (deg/rad for surfaces and nozzles, N/kN for thrust)")
+                                f"units (deg/rad for surfaces and nozzles, N/kN for thrust, pct "
+                                f"for throttle)")
         commands[channel] = profile
     return commands

@@ -78,7 +78,8 @@ def _type_element(parent: Element, namespace: str, variable, value=None) -> Elem
     attributes = {}
     if value is not None:
         attributes["value"] = (repr(float(value)) if kind == "Real" else
-                               str(bool(value)).lower() if kind == "Boolean" else str(int(value)))
+                               str(bool(value)).lower() if kind == "Boolean" else
+                               str(int(value)) if kind == "Integer" else str(value))
     if kind == "Real" and variable.unit:
         attributes["unit"] = variable.unit
     return SubElement(parent, f"{{{namespace}}}{kind}", attributes)

@@ -58,6 +58,9 @@ class SystemDescription:
 
 
 ACTUATOR_CHANNELS = ("aileron", "elevator", "rudder", "nozzle_yaw", "nozzle_pitch", "thrust")
+# The pilot's commands: the six actuator channels, and the throttle, which goes straight to the
+# airframe's engine model (nasa_f16; the document's engine is the thrust channel).
+COMMAND_CHANNELS = ACTUATOR_CHANNELS + ("throttle",)
 
 
 def _wire(pairs: list[tuple[str, str]]) -> list[Connection]:
@@ -65,9 +68,11 @@ def _wire(pairs: list[tuple[str, str]]) -> list[Connection]:
 
 
 def f16_system() -> SystemDescription:
-    """The F-16 suite: commands -> actuators -> airframe <-> environment, airframe -> sensors."""
+    """The F-16 suite: commands -> actuators -> airframe <-> environment, airframe -> sensors;
+    the throttle command -> airframe."""
     connections = _wire(
         [(f"{COMMANDS}.{c}", f"Actuators.{c}_cmd") for c in ACTUATOR_CHANNELS]
+        + [(f"{COMMANDS}.throttle", "Airframe.throttle")]
         + [(f"Actuators.{c}", f"Airframe.{c}") for c in ACTUATOR_CHANNELS]
         + [("Airframe.geopotential_altitude", "Environment.altitude"),  # the ISA takes H, not h
            ("Airframe.airspeed", "Environment.airspeed")]
@@ -84,7 +89,8 @@ def f16_system() -> SystemDescription:
 
 
 # -- a controller plugged between the sensors and the actuators (issue 9) ---------------------------
-COMMAND_UNITS = {c: "N" if c == "thrust" else "rad" for c in ACTUATOR_CHANNELS}  # Commands.<c> units
+COMMAND_UNITS = {**{c: "N" if c == "thrust" else "rad" for c in ACTUATOR_CHANNELS},  # Commands.<c>
+                 "throttle": "1"}
 
 
 class InterfaceError(ValueError):

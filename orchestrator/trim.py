@@ -6,7 +6,9 @@ sideslip beta (rad). The equilibrium is sought on the airframe physics core itse
 (`AirframeModel.derivative`) in still air, with the ISA density at the geopotential altitude
 H = r0 h / (r0 + h) (the same conversion the co-simulation uses).
 
-Unknowns (8): alpha, beta, phi, theta, aileron, elevator, rudder, thrust. The state built from them:
+Unknowns (8): alpha, beta, phi, theta, aileron, elevator, rudder, and thrust (the document's
+aircraft, whose engine is the thrust input) or throttle (an aircraft with an engine model,
+nasa_f16). The state built from them:
 
     [u, v, w] = C_bw(alpha, beta) [V, 0, 0]
     [p, q, r] = Omega [-sin theta, sin phi cos theta, cos phi cos theta]   (phi' = theta' = 0,
@@ -21,8 +23,10 @@ Equations (8), all zero at the trim:
 
 In straight symmetric flight beta, phi, aileron and rudder come out zero by symmetry and
 theta = alpha + gamma. The six control positions are bounded by the actuator limits of Table 1
-(fmus/actuators/core.TABLE_1), alpha by `alpha_max`; scipy.optimize.least_squares (trust-region
-reflective, bounded) solves the system. An equilibrium that would need a control or alpha beyond
+(fmus/actuators/core.TABLE_1), the throttle by [0, 1], alpha by `alpha_max`;
+scipy.optimize.least_squares (trust-region reflective, bounded) solves the system from a start
+found by one-dimensional scans of the equations themselves (alpha for w' = 0, elevator for q' = 0,
+thrust for u' = 0), so it needs nothing of the aircraft but its equations. An equilibrium that would need a control or alpha beyond
 its bound leaves a residual with that bound active: `TrimError` names it.
 
 Nozzles: fixed at the condition's nozzle_pitch / nozzle_yaw (default 0); they are not trim unknowns.
@@ -37,6 +41,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ..fmus.actuators.core import TABLE_1
+from ..fmus.airframe.aircraft import Aircraft, document_aircraft
 from ..fmus.airframe.aircraft_data import F16_DOCUMENT, STANDARD_GRAVITY, AircraftData
 from ..fmus.airframe.core import (DEFAULT_INPUTS, EARTH_RADIUS, INPUT_NAMES, OUTPUT_NAMES,
                                   AirframeModel, InitialCondition)
@@ -45,7 +50,8 @@ from ..fmus.environment.atmosphere import MAX_ALTITUDE, MIN_ALTITUDE, isa
 DEG = math.pi / 180.0
 CONTROL_NAMES = tuple(p.name for p in TABLE_1)  # aileron, elevator, rudder, nozzle_yaw, nozzle_pitch, thrust
 CONTROL_LIMITS = {p.name: (p.position_min, p.position_max) for p in TABLE_1}
-UNKNOWNS = ("alpha", "beta", "phi", "theta", "aileron", "elevator", "rudder", "thrust")
+CONTROL_LIMITS["throttle"] = (0.0, 1.0)  # the airframe's throttle input (an engine model's lever)
+UNKNOWNS = ("alpha", "beta", "phi", "theta", "aileron", "elevator", "rudder", "thrust")  # or throttle
 DEFAULT_ALPHA_MAX = 25.0 * DEG  # the aerodynamic data are linear in alpha: no stall; a stated envelope
 BETA_MAX = 30.0 * DEG
 PHI_MAX = 80.0 * DEG  # steeper banks: load factor above 5.8
@@ -111,12 +117,14 @@ class TrimResult:
     p: float
     q: float
     r: float
-    controls: dict[str, float]  # CONTROL_NAMES -> position (rad, thrust N)
+    controls: dict[str, float]  # CONTROL_NAMES -> position (rad, thrust N), and throttle (0..1)
+    #                             for an aircraft with an engine model (its thrust channel idles)
     density: float  # kg/m^3
     speed_of_sound: float  # m/s
     residuals: dict[str, float]  # equation -> value (m/s^2, rad/s^2, rad/s, m/s)
     state: list[float]  # the 13 integrated airframe states
-    aircraft: AircraftData = field(repr=False, default=F16_DOCUMENT)
+    engine_thrust: float = math.nan  # T_E (N), the thrust the engine delivers at the trim
+    aircraft: Aircraft | AircraftData = field(repr=False, default=F16_DOCUMENT)
     gravity: float = STANDARD_GRAVITY
 
     @property
@@ -130,7 +138,7 @@ class TrimResult:
                                 z_D=-c.altitude)
 
     def inputs(self) -> tuple[float, ...]:
-        """The 17 airframe inputs (INPUT_NAMES order) at the trim, still air."""
+        """The airframe inputs (INPUT_NAMES order) at the trim, still air."""
         values = dict(zip(INPUT_NAMES, DEFAULT_INPUTS))
         values.update(self.controls, density=self.density, speed_of_sound=self.speed_of_sound)
         return tuple(values[n] for n in INPUT_NAMES)
@@ -142,7 +150,8 @@ class TrimResult:
                 "p_rad_s": self.p, "q_rad_s": self.q, "r_rad_s": self.r,
                 "controls": {k: v for k, v in self.controls.items()},
                 "density_kg_m3": self.density, "speed_of_sound_m_s": self.speed_of_sound,
-                "residuals": self.residuals, "state13": self.state}
+                "engine_thrust_N": self.engine_thrust, "residuals": self.residuals,
+                "state13": self.state}
 
     def report(self) -> str:
         c = self.condition
@@ -155,10 +164,11 @@ class TrimResult:
             lines.append(f"  {label:13} {value / DEG:12.6f} deg")
         for label, value in (("p", self.p), ("q", self.q), ("r", self.r)):
             lines.append(f"  {label:13} {value / DEG:12.6f} deg/s")
-        for name in CONTROL_NAMES:
-            value = self.controls[name]
-            text = f"{value / 1e3:12.6f} kN" if name == "thrust" else f"{value / DEG:12.6f} deg"
+        for name, value in self.controls.items():
+            text = (f"{value / 1e3:12.6f} kN" if name == "thrust" else f"{100 * value:12.6f} %"
+                    if name == "throttle" else f"{value / DEG:12.6f} deg")
             lines.append(f"  {name:13} {text}")
+        lines.append(f"  {'engine thrust':13} {self.engine_thrust / 1e3:12.6f} kN")
         lines.append(f"  max residual  {self.max_residual:.3g} (m/s^2, rad/s^2, rad/s, m/s)")
         return "\n".join(lines)
 
@@ -180,17 +190,28 @@ def _state(condition: FlightCondition, alpha, beta, phi, theta) -> list[float]:
 class _Equations:
     """The 8 trim equations on one AirframeModel (its inputs and state set per evaluation)."""
 
-    def __init__(self, condition: FlightCondition, aircraft: AircraftData, gravity: float):
-        self.c, self.g = condition, gravity
+    def __init__(self, condition: FlightCondition, aircraft: Aircraft, gravity: float):
+        self.c, self.g, self.aircraft = condition, gravity, aircraft
         air = air_at(condition.altitude)
         self.density, self.speed_of_sound = air.density, air.speed_of_sound
         self.model = AirframeModel(aircraft, gravity=gravity)
+        self.engine_control = "throttle" if aircraft.uses_throttle else "thrust"
 
     def controls(self, z) -> dict[str, float]:
-        _, _, _, _, da, de, dr, thrust = z
-        return {"aileron": float(da), "elevator": float(de), "rudder": float(dr),
-                "nozzle_yaw": self.c.nozzle_yaw, "nozzle_pitch": self.c.nozzle_pitch,
-                "thrust": float(thrust)}
+        _, _, _, _, da, de, dr, engine_control = z
+        out = {"aileron": float(da), "elevator": float(de), "rudder": float(dr),
+               "nozzle_yaw": self.c.nozzle_yaw, "nozzle_pitch": self.c.nozzle_pitch,
+               "thrust": float(engine_control)}
+        if self.aircraft.uses_throttle:
+            # The thrust channel does not drive this engine: it idles at its lower limit.
+            out["thrust"] = CONTROL_LIMITS["thrust"][0]
+            out["throttle"] = float(engine_control)
+        return out
+
+    def engine_thrust(self, z) -> float:
+        """T_E (N) at the unknowns z: the engine model's thrust at the condition."""
+        c = self.c
+        return self.aircraft.engine(float(z[7]), float(z[7]), c.altitude, c.airspeed / self.speed_of_sound)
 
     def evaluate(self, z) -> tuple[list[float], list[float], float]:
         """(state, its 13 derivatives, lateral specific force f_y) at unknowns z."""
@@ -229,27 +250,48 @@ class _Equations:
         return {k: float(v) for k, v in out.items()}
 
 
-def trim(condition: FlightCondition, aircraft: AircraftData = F16_DOCUMENT,
+def _start(eq: _Equations, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """A start for the solver from one-dimensional scans of the equations: alpha (with
+    theta = alpha + gamma) for w' = 0, the elevator for q' = 0, twice, then the thrust or throttle
+    for u' = 0; the bank angle of a coordinated turn, phi = atan(V Omega / g)."""
+    c = eq.c
+    inner_low, inner_high = low + 1e-9 * (high - low), high - 1e-9 * (high - low)
+    z = np.clip([0.0, 0.0 if c.sideslip is None else c.sideslip,
+                 math.atan(c.airspeed * c.turn_rate / eq.g), c.flight_path_angle, 0.0, 0.0, 0.0,
+                 0.5 * (low[7] + high[7])], inner_low, inner_high)
+
+    def scan(i: int, row: int, n: int = 81) -> None:
+        best = math.inf
+        for value in np.linspace(0.9 * low[i], 0.9 * high[i], n) if i == 0 else np.linspace(
+                inner_low[i], inner_high[i], n):
+            trial = z.copy()
+            trial[i] = value
+            if i == 0:
+                trial[3] = np.clip(value + c.flight_path_angle, inner_low[3], inner_high[3])
+            error = abs(eq(trial)[row])
+            if error < best:
+                best, chosen = error, trial
+        z[:] = chosen
+
+    for i, row in ((0, 2), (5, 4), (0, 2), (5, 4), (7, 0)):
+        scan(i, row)
+    return z
+
+
+def trim(condition: FlightCondition, aircraft: Aircraft | AircraftData = F16_DOCUMENT,
          gravity: float = STANDARD_GRAVITY) -> TrimResult:
-    """The equilibrium of `condition`; raises TrimError naming the limit when there is none."""
+    """The equilibrium of `condition`; raises TrimError naming the limit when there is none.
+
+    aircraft: an `Aircraft` (fmus/airframe/aircraft.py) or the document's `AircraftData`."""
     c = condition.validate()
-    eq = _Equations(c, aircraft.validate(), gravity)
-    ac, V = aircraft, c.airspeed
-    # Start: lift = weight / cos(phi) of the turn, elevator balancing the pitch moment, thrust = drag.
-    qs = 0.5 * eq.density * V * V * ac.wing_area
-    phi0 = math.atan(V * c.turn_rate / gravity)
-    alpha0 = (ac.mass * gravity * math.cos(c.flight_path_angle) / math.cos(phi0) / qs - ac.CL0) / ac.CL_alpha
-    alpha0 = min(max(alpha0, -0.9 * c.alpha_max), 0.9 * c.alpha_max)
-    de0 = -(ac.Cm0 + ac.Cm_alpha * alpha0) / ac.Cm_de
-    thrust0 = qs * (ac.CD0 + ac.CD_alpha2 * alpha0 ** 2) + ac.mass * gravity * math.sin(c.flight_path_angle)
-    beta0 = 0.0 if c.sideslip is None else c.sideslip
+    airframe = document_aircraft(aircraft) if isinstance(aircraft, AircraftData) else aircraft.validate()
+    eq = _Equations(c, airframe, gravity)
     bounds = [(-c.alpha_max, c.alpha_max), (-BETA_MAX, BETA_MAX), (-PHI_MAX, PHI_MAX),
               (-THETA_MAX, THETA_MAX), CONTROL_LIMITS["aileron"], CONTROL_LIMITS["elevator"],
-              CONTROL_LIMITS["rudder"], CONTROL_LIMITS["thrust"]]
+              CONTROL_LIMITS["rudder"], CONTROL_LIMITS[eq.engine_control]]
     low, high = np.array(bounds).T
-    z0 = np.clip([alpha0, beta0, phi0, alpha0 + c.flight_path_angle, 0.0, de0, 0.0, thrust0],
-                 low + 1e-9 * (high - low), high - 1e-9 * (high - low))
-    scale = np.array([0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 1e4])
+    z0 = _start(eq, low, high)
+    scale = np.array([0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1 if airframe.uses_throttle else 1e4])
     # Straight symmetric flight: beta = phi = aileron = rudder = 0 and v' = p' = r' = f_y = 0 hold by
     # symmetry; solving for the four longitudinal unknowns only keeps an infeasible case from
     # wandering off into sideslip while it minimises the residual.
@@ -270,30 +312,33 @@ def trim(condition: FlightCondition, aircraft: AircraftData = F16_DOCUMENT,
     if np.abs(equations).max() > RESIDUAL_TOLERANCE:
         active = np.zeros(8, dtype=int)
         active[free] = solution.active_mask
-        raise TrimError(_infeasibility(c, z, low, high, active, equations, free))
+        raise TrimError(_infeasibility(c, z, low, high, active, equations, free, eq.engine_control))
     x, _, _ = eq.evaluate(z)
     return TrimResult(condition=c, alpha=float(z[0]), beta=float(z[1]), phi=float(z[2]),
                       theta=float(z[3]), psi=c.heading, p=x[3], q=x[4], r=x[5],
                       controls=eq.controls(z), density=eq.density, speed_of_sound=eq.speed_of_sound,
-                      residuals=eq.residuals(z), state=x, aircraft=aircraft, gravity=gravity)
+                      residuals=eq.residuals(z), state=x, engine_thrust=eq.engine_thrust(z),
+                      aircraft=aircraft, gravity=gravity)
 
 
 _LIMIT_TEXT = {
     "alpha": "alpha", "beta": "sideslip", "phi": "bank angle phi", "theta": "pitch angle theta",
     "aileron": "aileron", "elevator": "elevator", "rudder": "rudder", "thrust": "thrust",
+    "throttle": "throttle",
 }
 
 
-def _infeasibility(c: FlightCondition, z, low, high, active, equations, free) -> str:
+def _infeasibility(c: FlightCondition, z, low, high, active, equations, free, engine_control) -> str:
     limits = []
     for i in free:
-        name = UNKNOWNS[i]
+        name = engine_control if i == 7 else UNKNOWNS[i]
         near = 1e-6 * (high[i] - low[i])
         at_high = active[i] > 0 or z[i] >= high[i] - near
         at_low = active[i] < 0 or z[i] <= low[i] + near
         if at_high or at_low:
             bound = high[i] if at_high else low[i]
-            value = f"{bound / 1e3:.6g} kN" if name == "thrust" else f"{bound / DEG:.6g} deg"
+            value = (f"{bound / 1e3:.6g} kN" if name == "thrust" else f"{100 * bound:.6g} %"
+                     if name == "throttle" else f"{bound / DEG:.6g} deg")
             limits.append(f"{_LIMIT_TEXT[name]} at its {'upper' if at_high else 'lower'} limit {value}")
     what = "; ".join(limits) if limits else "no limit active: the solver did not converge"
     names = ("u'", "v'", "w'", "p'", "q'", "r'", "climb", "side")

@@ -30,13 +30,14 @@ def _real_outputs(instance: FmuInstance) -> list[str]:
 
 
 def _run(instance: FmuInstance, n_steps: int) -> np.ndarray:
-    """Step with inputs that vary with time around their start values (deterministic in t)."""
+    """Step with inputs that vary with time around their start values (deterministic in t); an
+    input that starts at 0 moves within [0, 0.02], inside every declared range (throttle: [0, 1])."""
     inputs, outputs = _inputs(instance), _real_outputs(instance)
     record = np.empty((n_steps, len(outputs)))
     for k in range(n_steps):
         t = instance.time
-        instance.set({name: start * (1.0 + 0.05 * np.sin(7.0 * t + j)) if start else 0.02 * np.sin(5.0 * t + j)
-                      for j, (name, start) in enumerate(inputs)})
+        instance.set({name: start * (1.0 + 0.05 * np.sin(7.0 * t + j)) if start
+                      else 0.01 * (1.0 + np.sin(5.0 * t + j)) for j, (name, start) in enumerate(inputs)})
         instance.step(STEP)
         record[k] = instance.get(*outputs)
     return record

@@ -68,7 +68,7 @@ def test_every_bundled_scenario_loads():
             "rudder-doublet-turbulence"} <= set(names)
     for name in names:
         sc = scenario.load(name)
-        assert sc.duration > 0 and set(sc.commands) == set(scenario.ACTUATOR_CHANNELS)
+        assert sc.duration > 0 and set(sc.commands) == set(scenario.COMMAND_CHANNELS)
 
 
 def test_document_scenario_holds_alpha_with_the_documented_elevator():

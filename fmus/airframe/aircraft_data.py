@@ -23,6 +23,19 @@ from ..common.errors import ParameterError, check_finite, check_range
 STANDARD_GRAVITY = 9.80665
 
 
+def check_mass_properties(mass: float, Ixx: float, Iyy: float, Izz: float, Ixz: float) -> None:
+    """Raise ParameterError unless m > 0 and J = [[Ixx, 0, -Ixz], [0, Iyy, 0], [-Ixz, 0, Izz]] is
+    positive definite (Sylvester: Ixx, Iyy, Izz > 0 and Ixx Izz - Ixz^2 > 0)."""
+    inf = math.inf
+    check_range(ParameterError, "mass", mass, 0.0, inf, "kg", low_open=True, high_open=True)
+    for name, value in (("Ixx", Ixx), ("Iyy", Iyy), ("Izz", Izz)):
+        check_range(ParameterError, name, value, 0.0, inf, "kg.m2", low_open=True, high_open=True)
+    bound = math.sqrt(Ixx * Izz)
+    check_range(ParameterError, "Ixz", Ixz, -bound, bound, "kg.m2 (sqrt(Ixx Izz): the inertia "
+                "matrix must be positive definite)", low_open=True, high_open=True)
+
+
+
 @dataclass(frozen=True, slots=True)
 class AircraftData:
     """Mass properties, geometry, engine installation and aerodynamic coefficients of one aircraft."""
@@ -78,14 +91,7 @@ class AircraftData:
     def validate(self) -> "AircraftData":
         """Raise ParameterError naming the first non-physical value; return self if all are fine."""
         inf = math.inf
-        check_range(ParameterError, "mass", self.mass, 0.0, inf, "kg", low_open=True, high_open=True)
-        for name in ("Ixx", "Iyy", "Izz"):
-            check_range(ParameterError, name, getattr(self, name), 0.0, inf, "kg.m2",
-                        low_open=True, high_open=True)
-        # J is positive definite iff Ixx, Iyy, Izz > 0 and Ixx Izz - Ixz^2 > 0 (Sylvester).
-        bound = math.sqrt(self.Ixx * self.Izz)
-        check_range(ParameterError, "Ixz", self.Ixz, -bound, bound, "kg.m2 (sqrt(Ixx Izz): "
-                    "the inertia matrix must be positive definite)", low_open=True, high_open=True)
+        check_mass_properties(self.mass, self.Ixx, self.Iyy, self.Izz, self.Ixz)
         for name in ("wing_area", "wing_span", "mean_chord"):
             check_range(ParameterError, name, getattr(self, name), 0.0, inf,
                         "m2" if name == "wing_area" else "m", low_open=True, high_open=True)

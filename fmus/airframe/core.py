@@ -11,8 +11,8 @@ which replace the document's eqs 1-17):
     [u_r, v_r, w_r] = [u, v, w] - (turbulence_body + C_bn wind_NED)       eqs 49-51
     V = |v_r|, alpha = atan2(w_r, u_r), beta = asin(v_r / V)              eqs 52-54
     p_r, q_r, r_r = p - p_gust, q - q_gust, r - r_gust                    eqs 58-60
-    F_aero = C_bw [-D, Y, -L],  L, D, Y = qbar S (CL, CD, CY)             eqs 61-67
-    M_aero = qbar S (b Cl, c Cm, b Cn)                                    eqs 68-73
+    F_aero, M_aero = aircraft.aerodynamics(...)  (document: eqs 61-73)    aircraft.py
+    T_E = aircraft.engine(thrust, throttle, h, Mach)  (document: thrust)
     T_b = zeta_f T_E [cos dz cos dy, cos dz sin dy, sin dz]               eqs 74-76
     M_T = r_T x T_b                                                       eqs 77-79
     d[u,v,w]/dt = (F_aero + T_b)/m + C_bn [0, 0, g] - omega x [u, v, w]
@@ -20,9 +20,10 @@ which replace the document's eqs 1-17):
     dq/dt       = 1/2 q (x) [0, p, q, r]                                  eq 13
     d[x_N, y_E, z_D]/dt = C_bn^T [u, v, w]
 
-The rate terms of eqs 65-73 (e.g. qbar S b Cl_p p_r b/(2V)) are written as 1/4 rho V S b^2 Cl_p p_r,
-so every aerodynamic load vanishes with the airspeed and V = 0 (a body dropped from rest) is a
-valid state. At V = 0 the wind axes are undefined; alpha = beta = 0 is reported (C_bw = I).
+The aircraft (aircraft.py) is a data set: the document's (linear derivatives, Table 2) or NASA's
+F-16 (DaveML tables, nasa_f16.py). Its aerodynamic loads vanish with the airspeed, so V = 0 (a body
+dropped from rest) is a valid state. At V = 0 the wind axes are undefined; alpha = beta = 0 is
+reported (C_bw = I).
 
 Integration: classic RK4 at an internal step of at most 1 ms (document section 11), larger
 communication steps sub-stepped, inputs held over the step, quaternion renormalised after every
@@ -39,6 +40,7 @@ from dataclasses import dataclass, fields
 from typing import Sequence
 
 from ..common.errors import InputError, ParameterError, check_finite, check_range
+from .aircraft import Aircraft, document_aircraft
 from .aircraft_data import F16_DOCUMENT, STANDARD_GRAVITY, AircraftData
 
 # Earth radius of the geopotential altitude (US Standard Atmosphere 1976; SPEC.md "Atmosphere"):
@@ -49,17 +51,19 @@ EARTH_RADIUS = 6356766.0  # m
 MAX_INTERNAL_STEP = 1e-3
 
 # Inputs, in the order `AirframeModel.step` takes them. The six actuator positions carry the
-# Actuators FMU's output names so a master can connect by name.
+# Actuators FMU's output names so a master can connect by name. `throttle` (0..1) drives the engine
+# of a data set with an engine model (nasa_f16); the document's engine is the `thrust` input.
 INPUT_NAMES: tuple[str, ...] = (
     "aileron", "elevator", "rudder", "nozzle_yaw", "nozzle_pitch", "thrust",
     "turbulence_u", "turbulence_v", "turbulence_w", "gust_p", "gust_q", "gust_r",
-    "wind_north", "wind_east", "wind_down", "density", "speed_of_sound",
+    "wind_north", "wind_east", "wind_down", "density", "speed_of_sound", "throttle",
 )
 # Sea-level ISA values for the inputs a host has not set yet (all others 0).
 SEA_LEVEL_DENSITY = 1.225  # kg/m^3
 SEA_LEVEL_SPEED_OF_SOUND = 340.294  # m/s
-DEFAULT_INPUTS: tuple[float, ...] = (0.0,) * 15 + (SEA_LEVEL_DENSITY, SEA_LEVEL_SPEED_OF_SOUND)
+DEFAULT_INPUTS: tuple[float, ...] = (0.0,) * 15 + (SEA_LEVEL_DENSITY, SEA_LEVEL_SPEED_OF_SOUND, 0.0)
 _DENSITY, _SPEED_OF_SOUND = INPUT_NAMES.index("density"), INPUT_NAMES.index("speed_of_sound")
+_THROTTLE = INPUT_NAMES.index("throttle")
 
 
 @dataclass(frozen=True)
@@ -125,7 +129,7 @@ def euler_321(c11: float, c12: float, c13: float, c23: float, c33: float) -> tup
 
 
 # -- loads -------------------------------------------------------------------------------------------
-def thrust_loads(ac: AircraftData, thrust: float, nozzle_yaw: float, nozzle_pitch: float
+def thrust_loads(ac: Aircraft, thrust: float, nozzle_yaw: float, nozzle_pitch: float
                  ) -> tuple[float, float, float, float, float, float]:
     """Thrust force T_b (N, eqs 74-76) and its moment r_T x T_b (N m, eqs 77-79), body axes.
 
@@ -166,48 +170,51 @@ OUTPUT_NAMES: tuple[str, ...] = (
 class AirframeModel:
     """The 13-state rigid-body airframe, advanced by classic RK4 with the inputs held over a step.
 
-    Inputs (INPUT_NAMES order; rad, N, m/s, rad/s, kg/m^3): aileron, elevator, rudder deflections;
+    Inputs (INPUT_NAMES order; rad, N, m/s, rad/s, kg/m^3, -): aileron, elevator, rudder deflections;
     nozzle yaw dy and nozzle pitch dz; engine thrust T_E; turbulence velocity in body axes;
-    gust rates p, q, r; steady wind in NED; air density; speed of sound.
+    gust rates p, q, r; steady wind in NED; air density; speed of sound; throttle (0..1).
+
+    aircraft: an `Aircraft` (aircraft.py), or an `AircraftData`, which is the document's data set.
 
     Speed: the derivative is evaluated 4 times per 1 ms step, so `_evaluate` is written as one
-    function on float locals: the aircraft constants come from one tuple unpacked per call (not ~40
-    attribute look-ups), everything held over the step (thrust loads, |elevator|, disturbances) is
-    computed once per step in `set_inputs`, and products shared by several terms (qbar S b, ...) are
-    formed once per call in the same order of operations as the equations, so the result does not
-    depend on these choices to the last bit.
+    function on float locals: the mass constants come from one tuple unpacked per call (not ~15
+    attribute look-ups), everything held over the step (thrust direction, disturbances) is computed
+    once per step in `set_inputs`, and the loads are one call each to the aircraft's two functions.
     """
 
-    def __init__(self, aircraft: AircraftData = F16_DOCUMENT,
+    def __init__(self, aircraft: Aircraft | AircraftData = F16_DOCUMENT,
                  initial: InitialCondition = InitialCondition(),
                  gravity: float = STANDARD_GRAVITY,
                  inputs: Sequence[float] = DEFAULT_INPUTS,
                  max_internal_step: float = MAX_INTERNAL_STEP):
-        self.aircraft = aircraft.validate()
+        self.aircraft = (document_aircraft(aircraft) if isinstance(aircraft, AircraftData)
+                         else aircraft.validate())
         self.initial = initial.validate()
         self.gravity = check_range(ParameterError, "gravity", gravity, 0.0, math.inf, "m/s2",
                                    high_open=True)
         self.max_internal_step = check_range(ParameterError, "max_internal_step", max_internal_step,
                                              0.0, math.inf, "s", low_open=True, high_open=True)
-        ac = aircraft
-        delta = ac.Ixx * ac.Izz - ac.Ixz * ac.Ixz
-        # Everything `_evaluate` needs from the parameters, in its unpacking order: geometry,
-        # Table 2 coefficients (eqs 65-73), mass data and J^-1 for
-        # J = [[Ixx, 0, -Ixz], [0, Iyy, 0], [-Ixz, 0, Izz]], gravity.
-        self._constants = (
-            ac.wing_area, ac.wing_span, ac.mean_chord,
-            ac.CL0, ac.CL_alpha, ac.CL_de, ac.CL_q, ac.CD0, ac.CD_alpha2, ac.CD_de,
-            ac.CY_beta, ac.CY_da, ac.CY_dr, ac.CY_p, ac.CY_r,
-            ac.Cl_beta, ac.Cl_da, ac.Cl_dr, ac.Cl_p, ac.Cl_r,
-            ac.Cm0, ac.Cm_alpha, ac.Cm_de, ac.Cm_q,
-            ac.Cn_beta, ac.Cn_da, ac.Cn_dr, ac.Cn_p, ac.Cn_r,
-            ac.mass, ac.Ixx, ac.Iyy, ac.Izz, ac.Ixz,
-            ac.Izz / delta, 1.0 / ac.Iyy, ac.Ixz / delta, ac.Ixx / delta,
-            self.gravity,
-        )
+        self._constants = self._unpacked_constants()
         self.state: list[float] = initial.state()
         self.time = 0.0
         self.set_inputs(inputs)
+
+    def _unpacked_constants(self) -> tuple:
+        """Everything `_evaluate` needs from the parameters, in its unpacking order: the two load
+        functions, mass data and J^-1 for J = [[Ixx, 0, -Ixz], [0, Iyy, 0], [-Ixz, 0, Izz]], gravity."""
+        ac = self.aircraft
+        delta = ac.Ixx * ac.Izz - ac.Ixz * ac.Ixz
+        return (ac.aerodynamics, ac.engine, ac.mass, ac.Ixx, ac.Iyy, ac.Izz, ac.Ixz,
+                ac.Izz / delta, 1.0 / ac.Iyy, ac.Ixz / delta, ac.Ixx / delta, self.gravity)
+
+    # Pickling (FMU state serialisation): the aircraft pickles as its recipe, and the unpacked
+    # constants, which hold its load functions (closures), are rebuilt from it.
+    def __getstate__(self) -> dict:
+        return {k: v for k, v in vars(self).items() if k != "_constants"}
+
+    def __setstate__(self, state: dict) -> None:
+        vars(self).update(state)
+        self._constants = self._unpacked_constants()
 
     # -- inputs ---------------------------------------------------------------------------------------
     def set_inputs(self, inputs: Sequence[float]) -> None:
@@ -218,16 +225,20 @@ class AirframeModel:
         if not math.isfinite(sum(values)):  # NaN or inf somewhere (one sum is cheaper than 17 checks)
             for name, value in zip(INPUT_NAMES, values):
                 check_finite(InputError, name, value, "any finite value")
-        # All finite now: the two hard ranges are one comparison each (the checks give the message).
-        if not (values[_DENSITY] >= 0.0 and values[_SPEED_OF_SOUND] > 0.0):
+        # All finite now: the hard ranges are one comparison each (the checks give the message).
+        if not (values[_DENSITY] >= 0.0 and values[_SPEED_OF_SOUND] > 0.0
+                and 0.0 <= values[_THROTTLE] <= 1.0):
             check_range(InputError, "density", values[_DENSITY], 0.0, math.inf, "kg/m3",
                         high_open=True)
             check_range(InputError, "speed_of_sound", values[_SPEED_OF_SOUND], 0.0, math.inf, "m/s",
                         low_open=True, high_open=True)
+            check_range(InputError, "throttle", values[_THROTTLE], 0.0, 1.0, "1")
         self.inputs = values
         da, de, dr, dy, dz, thrust = values[:6]
-        # Everything constant over the step, computed once: thrust loads, |de| (eq 66), disturbances.
-        self._held = (da, de, abs(de), dr, *thrust_loads(self.aircraft, thrust, dy, dz), *values[6:16])
+        # Constant over the step, computed once: the thrust force and moment per newton of T_E
+        # (eqs 74-79: direction, nozzle loss, lever arm), the disturbances, the atmosphere.
+        self._held = (da, de, dr, thrust, values[_THROTTLE], *thrust_loads(self.aircraft, 1.0, dy, dz),
+                      *values[6:17])
 
     # -- dynamics -------------------------------------------------------------------------------------
     def derivative(self, x: Sequence[float]) -> list[float]:
@@ -238,15 +249,12 @@ class AirframeModel:
         """d(state)/dt (13 values) at state x with the held inputs.
 
         for_outputs=True stops after the loads and returns what `output_values` needs instead:
-        (C_bn row by row, V, alpha, beta, ca, sa, cb, sb, lift, drag, side, F_aero, M_aero).
+        (C_bn row by row, V, alpha, beta, ca, sa, cb, sb, F_aero, M_aero, T_b, M_T).
         """
-        u, v, w, p, q, r, q0, q1, q2, q3, _, _, _ = x
-        (da, de, de_abs, dr, tx, ty, tz, mtx, mty, mtz,
-         tu, tv, tw, pg, qg, rg, wn, we, wd, rho) = self._held
-        (s, b, c, CL0, CL_alpha, CL_de, CL_q, CD0, CD_alpha2, CD_de,
-         CY_beta, CY_da, CY_dr, CY_p, CY_r, Cl_beta, Cl_da, Cl_dr, Cl_p, Cl_r,
-         Cm0, Cm_alpha, Cm_de, Cm_q, Cn_beta, Cn_da, Cn_dr, Cn_p, Cn_r,
-         m, ixx, iyy, izz, ixz, i11, i22, i13, i33, g) = self._constants
+        u, v, w, p, q, r, q0, q1, q2, q3, _, _, z_d = x
+        (da, de, dr, thrust, throttle, ex, ey, ez, emx, emy, emz,
+         tu, tv, tw, pg, qg, rg, wn, we, wd, rho, speed_of_sound) = self._held
+        aerodynamics, engine, m, ixx, iyy, izz, ixz, i11, i22, i13, i33, g = self._constants
 
         # C_bn(q): NED vector -> body vector (Stevens & Lewis), row by row.
         a0, a1, a2, a3 = q0 * q0, q1 * q1, q2 * q2, q3 * q3
@@ -274,28 +282,15 @@ class AirframeModel:
             cb, sb, beta = 1.0, 0.0, 0.0
         alpha = atan2(w_r, u_r)
 
-        # Aerodynamic loads, eqs 61-73. qbar S * x/(2V) = 1/4 rho V S x: rate terms that vanish
-        # with V (no division by V).
-        p_r, q_r, r_r = p - pg, q - qg, r - rg  # eqs 58-60
-        qs = 0.5 * rho * speed * speed * s  # qbar S, eq 64 (N)
-        rate = 0.25 * rho * speed * s  # (kg/s)
-        qs_b, qs_c = qs * b, qs * c
-        rate_b, rate_c = rate * b, rate * c
-        rate_bb, rate_cc = rate_b * b, rate_c * c
-        # Lift, drag, side force (eqs 61-63, 65-67); rolling, pitching, yawing moment (eqs 68-73).
-        lift = qs * (CL0 + CL_alpha * alpha + CL_de * de) + rate_c * CL_q * q_r
-        drag = qs * (CD0 + CD_alpha2 * alpha * alpha + CD_de * de_abs)
-        side = qs * (CY_beta * beta + CY_da * da + CY_dr * dr) + rate_b * (CY_p * p_r + CY_r * r_r)
-        roll = qs_b * (Cl_beta * beta + Cl_da * da + Cl_dr * dr) + rate_bb * (Cl_p * p_r + Cl_r * r_r)
-        pitch = qs_c * (Cm0 + Cm_alpha * alpha + Cm_de * de) + rate_cc * Cm_q * q_r
-        yaw = qs_b * (Cn_beta * beta + Cn_da * da + Cn_dr * dr) + rate_bb * (Cn_p * p_r + Cn_r * r_r)
-        # F_aero = C_bw [-D, Y, -L], C_bw = [[ca cb, -ca sb, -sa], [sb, cb, 0], [sa cb, -sa sb, ca]]
-        fx = -drag * ca * cb - side * ca * sb + lift * sa
-        fy = -drag * sb + side * cb
-        fz = -drag * sa * cb - side * sa * sb - lift * ca
+        # Aerodynamic loads about the CG, body axes, with the air-relative rates of eqs 58-60.
+        fx, fy, fz, roll, pitch, yaw = aerodynamics(rho, speed, alpha, beta, ca, sa, cb, sb,
+                                                    p - pg, q - qg, r - rg, da, de, dr)
+        # Engine thrust T_E at the current altitude and Mach, along the held nozzle direction.
+        t_e = engine(thrust, throttle, -z_d, speed / speed_of_sound)
+        tx, ty, tz, mtx, mty, mtz = t_e * ex, t_e * ey, t_e * ez, t_e * emx, t_e * emy, t_e * emz
         if for_outputs:
             return (c11, c12, c13, c21, c22, c23, c31, c32, c33, speed, alpha, beta, ca, sa, cb, sb,
-                    lift, drag, side, fx, fy, fz, roll, pitch, yaw)
+                    fx, fy, fz, roll, pitch, yaw, tx, ty, tz, mtx, mty, mtz)
 
         # Translation: (F_aero + T)/m + C_bn [0, 0, g] - omega x v
         du = (fx + tx) / m + g * c13 - (q * w - r * v)
@@ -360,10 +355,13 @@ class AirframeModel:
         """
         x = self.state
         (c11, c12, c13, c21, c22, c23, c31, c32, c33, speed, alpha, beta, ca, sa, cb, sb,
-         lift, drag, side, fx, fy, fz, la, ma, na) = self._evaluate(x, for_outputs=True)
+         fx, fy, fz, la, ma, na, tx, ty, tz, mtx, mty, mtz) = self._evaluate(x, for_outputs=True)
         u, v, w, p, q, r, q0, q1, q2, q3, x_n, y_e, z_d = x
-        tx, ty, tz, mtx, mty, mtz = self._held[4:10]
         rho, speed_of_sound = self.inputs[_DENSITY], self.inputs[_SPEED_OF_SOUND]
+        # Lift, drag, side force: the aerodynamic force in wind axes, C_bw^T F_aero = [-D, Y, -L].
+        drag = -(ca * cb * fx + sb * fy + sa * cb * fz)
+        side = -ca * sb * fx + cb * fy - sa * sb * fz
+        lift = sa * fx - ca * fz
         # Wind axes in NED: C_wn = C_bw^T C_bn = R1(mu) R2(gamma) R3(chi); rows = C_bw columns.
         w11 = ca * cb * c11 + sb * c21 + sa * cb * c31
         w12 = ca * cb * c12 + sb * c22 + sa * cb * c32

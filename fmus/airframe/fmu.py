@@ -7,8 +7,11 @@ Variables:
 - outputs: the document's 22 states, altitude, ground velocity NED, specific force, load factor,
   dynamic pressure, Mach, lift/drag/side force, aerodynamic and thrust forces and moments in body
   axes, and `below_ground` (h < 0: logged once as a warning; there is no ground model);
-- parameters: every field of `aircraft_data.AircraftData` under its own name (document defaults),
-  gravity, the initial condition (initial_<...>) and max_internal_step.
+- parameters: `aircraft` (the data set: "document", the default, or "nasa_f16"), `aero_model`
+  (nasa_f16: another S-119 aerodynamic model by path) and `cg_position` (nasa_f16: CG in fractions
+  of the MAC); every field of `aircraft_data.AircraftData` under its own name (document defaults;
+  with nasa_f16 only engine_x/y/z and nozzle_loss apply), gravity, the initial condition
+  (initial_<...>) and max_internal_step.
 """
 from __future__ import annotations
 
@@ -21,6 +24,8 @@ from ..common.fmi_frame import SuiteSlave
 from .aircraft_data import F16_DOCUMENT, FIELD_NAMES, FIELD_TEXT, FIELD_UNITS, STANDARD_GRAVITY, AircraftData
 from .core import (DEFAULT_INPUTS, INPUT_NAMES, MAX_INTERNAL_STEP, OUTPUT_NAMES, AirframeModel,
                    InitialCondition)
+from .data_sets import build_aircraft
+from .nasa_f16 import REFERENCE_CG
 
 # name -> (unit, description, min, max)
 INPUTS: dict[str, tuple[str, str, float | None, float | None]] = {
@@ -41,6 +46,9 @@ INPUTS: dict[str, tuple[str, str, float | None, float | None]] = {
     "wind_down": ("m/s", "steady wind velocity, down component (NED)", None, None),
     "density": ("kg/m3", "air density rho (eq 64; from the atmosphere)", 0.0, None),
     "speed_of_sound": ("m/s", "speed of sound (for the Mach number; from the atmosphere)", 0.0, None),
+    "throttle": ("1", "throttle (power lever) 0..1, 0.5 = military power, 1 = maximum afterburner; "
+                 "drives the engine of aircraft = nasa_f16 (the document's engine is the thrust "
+                 "input)", 0.0, 1.0),
 }
 
 # name -> (unit, description)
@@ -117,16 +125,20 @@ _INITIAL_LIMITS = {"airspeed": (0.0, None), "alpha": (-math.pi, math.pi), "beta"
 _AIRCRAFT_MIN = {"mass": 0.0, "Ixx": 0.0, "Iyy": 0.0, "Izz": 0.0, "wing_area": 0.0,
                  "wing_span": 0.0, "mean_chord": 0.0, "nozzle_loss": 0.0}
 _AIRCRAFT_MAX = {"nozzle_loss": 1.0}
+# The document fields that also apply to nasa_f16 (the NASA data give no nozzle position).
+_SHARED_FIELDS = ("engine_x", "engine_y", "engine_z", "nozzle_loss")
 
-# The 17 input values (INPUT_NAMES order) of a facade, read in one C-level call per step.
+# The 18 input values (INPUT_NAMES order) of a facade, read in one C-level call per step.
 _input_values = attrgetter(*INPUT_NAMES)
 
 
 class Airframe(SuiteSlave):
     author = "f16sim"
     description = ("F-16 airframe, document sections 3, 7, 8: 6-DOF rigid body (13 states, RK4 at "
-                   "<= 1 ms) with linear aerodynamics (Table 2), vectored thrust and gravity over a "
-                   "flat Earth; outputs the document's 22 states and the loads")
+                   "<= 1 ms) with vectored thrust and gravity over a flat Earth, and a selectable "
+                   "aircraft: the document's linear aerodynamics (Table 2) or NASA's nonlinear "
+                   "DaveML F-16 (aero, engine, mass properties); outputs the document's 22 states "
+                   "and the loads")
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -140,9 +152,21 @@ class Airframe(SuiteSlave):
             self.declare_output(name, value, unit, text)
         self.declare_output("below_ground", False, "1",
                             "true when altitude < 0 (no ground model; a warning is logged once)")
+        self.declare_parameter("aircraft", "document", "1",
+                               "aircraft data set: 'document' (the report's Table 2 derivatives and "
+                               "section 11 mass data) or 'nasa_f16' (NASA's DaveML F-16: nonlinear "
+                               "aero tables, engine from the throttle input, mass properties)")
+        self.declare_parameter("aero_model", "", "1",
+                               "aircraft = nasa_f16: path of another ANSI/AIAA S-119 (DaveML) "
+                               "aerodynamic model with the same standard variable names; empty: "
+                               "the bundled F16_aero.dml")
+        self.declare_parameter("cg_position", REFERENCE_CG, "1",
+                               "aircraft = nasa_f16: CG position in fractions of the MAC (0.35 = "
+                               "the moment reference centre of the NASA data)", min=0.0, max=1.0)
         for name in FIELD_NAMES:
+            applies = "" if name in _SHARED_FIELDS else "; aircraft = document only"
             self.declare_parameter(name, getattr(F16_DOCUMENT, name), FIELD_UNITS[name],
-                                   FIELD_TEXT[name], min=_AIRCRAFT_MIN.get(name),
+                                   FIELD_TEXT[name] + applies, min=_AIRCRAFT_MIN.get(name),
                                    max=_AIRCRAFT_MAX.get(name))
         self.declare_parameter("gravity", STANDARD_GRAVITY, "m/s2",
                                "gravitational acceleration g (standard 9.80665; the document's "
@@ -157,7 +181,8 @@ class Airframe(SuiteSlave):
                                "(section 11: 1 ms)", min=0.0)
 
     def initialize_model(self) -> None:
-        aircraft = AircraftData(**{name: float(getattr(self, name)) for name in FIELD_NAMES})
+        data = AircraftData(**{name: float(getattr(self, name)) for name in FIELD_NAMES})
+        aircraft = build_aircraft(str(self.aircraft), data, float(self.cg_position), str(self.aero_model))
         initial = InitialCondition(**{f: float(getattr(self, f"initial_{f}")) for f in INITIAL})
         self._model = AirframeModel(aircraft, initial, float(self.gravity),
                                     _input_values(self), float(self.max_internal_step))

@@ -27,7 +27,7 @@ from abc import abstractmethod
 from typing import Optional
 from xml.etree.ElementTree import Element, SubElement
 
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
@@ -54,7 +54,7 @@ class SuiteSlave(Fmi2Slave):
     # -- declaring variables -------------------------------------------------------------------
     def declare_parameter(self, name: str, start, unit: str, description: str,
                           min: float | None = None, max: float | None = None) -> None:
-        """A fixed parameter (set before initialisation). Real, Integer or Boolean by `start`."""
+        """A fixed parameter (set before initialisation). Real, Integer, Boolean or String by `start`."""
         self._declare(name, start, unit, description, Fmi2Causality.parameter,
                       Fmi2Variability.fixed, None, min, max)
 
@@ -76,6 +76,8 @@ class SuiteSlave(Fmi2Slave):
         attributes = {}
         if isinstance(start, bool):
             kind = Boolean
+        elif isinstance(start, str):
+            kind = String
         elif isinstance(start, int):
             kind = Integer
         else:
@@ -86,7 +88,7 @@ class SuiteSlave(Fmi2Slave):
             attributes["unit"] = unit
         if kind is not Real and unit not in (None, "1"):
             raise ValueError(f"variable {name!r}: only Real variables carry a unit")
-        if kind is not Boolean:
+        if kind in (Integer, Real):
             number = "{:.16g}" if kind is Real else "{:d}"
             if low is not None:
                 attributes["min"] = number.format(low)

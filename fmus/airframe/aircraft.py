@@ -1,0 +1,113 @@
+"""What the equations of motion need from an aircraft data set, and the document's data set in that form.
+
+The rigid-body equations (core.py) take an `Aircraft`: mass properties about the CG, the engine
+installation (thrust point and nozzle loss, for the vectored thrust of eqs 74-79) and two load
+models, each one function with one job:
+
+- `aerodynamics(rho, V, alpha, beta, ca, sa, cb, sb, p_r, q_r, r_r, da, de, dr)` -> the aerodynamic
+  force (N) and moment about the CG (N m) in body axes (fx, fy, fz, l, m, n). rho in kg/m^3, V in
+  m/s, angles in rad (ca = cos alpha, ...: the caller has them), air-relative body rates in rad/s,
+  aileron/elevator/rudder in rad with the document's signs (positive aileron rolls right,
+  positive elevator and rudder are trailing edge down / left: nose down, nose left).
+- `engine(thrust, throttle, altitude, mach)` -> the engine thrust T_E (N) of eqs 74-76, from the
+  airframe's `thrust` input (N, the Actuators output) or its `throttle` input (0..1), the
+  geometric altitude (m) and the Mach number, whichever the data set uses.
+
+Two data sets exist: `document_aircraft` (this module: the report's Table 2 derivatives, section 11
+mass data, thrust = the thrust input) and `nasa_f16.nasa_f16_aircraft` (NASA's DaveML tables).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+from ..common.errors import ParameterError, check_finite, check_range
+from .aircraft_data import AircraftData, check_mass_properties
+
+AerodynamicLoads = Callable[..., tuple[float, float, float, float, float, float]]
+EngineThrust = Callable[[float, float, float, float], float]
+
+
+@dataclass(frozen=True)
+class Aircraft:
+    """One aircraft as the equations of motion see it. SI units."""
+
+    name: str  # the data set, e.g. "document" or "nasa_f16"
+    mass: float  # m (kg)
+    Ixx: float  # kg m^2, about the CG in body axes
+    Iyy: float
+    Izz: float
+    Ixz: float  # J = [[Ixx, 0, -Ixz], [0, Iyy, 0], [-Ixz, 0, Izz]]
+    engine_x: float  # thrust point relative to the CG, body axes (m)
+    engine_y: float
+    engine_z: float
+    nozzle_loss: float  # zeta_f of eqs 74-76 (-)
+    aerodynamics: AerodynamicLoads
+    engine: EngineThrust
+    uses_throttle: bool  # True: the engine thrust comes from the throttle input, not the thrust input
+    # How to build this aircraft again: (function, arguments), both picklable. The load functions
+    # are closures, which pickle cannot store; an FMU state stores the recipe instead.
+    recipe: tuple = field(default=(), repr=False, compare=False)
+
+    def __reduce__(self):
+        if not self.recipe:
+            raise TypeError(f"aircraft {self.name!r} has no recipe and cannot be pickled")
+        return self.recipe
+
+    def validate(self) -> "Aircraft":
+        check_mass_properties(self.mass, self.Ixx, self.Iyy, self.Izz, self.Ixz)
+        check_range(ParameterError, "nozzle_loss", self.nozzle_loss, 0.0, 1.0, "1")
+        for name in ("engine_x", "engine_y", "engine_z"):
+            check_finite(ParameterError, name, getattr(self, name), "a finite number")
+        return self
+
+
+def linear_aerodynamics(ac: AircraftData) -> AerodynamicLoads:
+    """The document's aerodynamics, eqs 61-73 with the Table 2 derivatives of `ac`.
+
+    L, D, Y = qbar S (CL, CD, CY) in wind axes, rotated into body axes by C_bw (eqs 61-63);
+    moments qbar S (b Cl, c Cm, b Cn) (eqs 68-73). qbar S * x/(2V) = 1/4 rho V S x, so the rate
+    terms vanish with V without a division by V.
+    """
+    s, b, c = ac.wing_area, ac.wing_span, ac.mean_chord
+    CL0, CL_alpha, CL_de, CL_q = ac.CL0, ac.CL_alpha, ac.CL_de, ac.CL_q
+    CD0, CD_alpha2, CD_de = ac.CD0, ac.CD_alpha2, ac.CD_de
+    CY_beta, CY_da, CY_dr, CY_p, CY_r = ac.CY_beta, ac.CY_da, ac.CY_dr, ac.CY_p, ac.CY_r
+    Cl_beta, Cl_da, Cl_dr, Cl_p, Cl_r = ac.Cl_beta, ac.Cl_da, ac.Cl_dr, ac.Cl_p, ac.Cl_r
+    Cm0, Cm_alpha, Cm_de, Cm_q = ac.Cm0, ac.Cm_alpha, ac.Cm_de, ac.Cm_q
+    Cn_beta, Cn_da, Cn_dr, Cn_p, Cn_r = ac.Cn_beta, ac.Cn_da, ac.Cn_dr, ac.Cn_p, ac.Cn_r
+
+    def loads(rho, speed, alpha, beta, ca, sa, cb, sb, p_r, q_r, r_r, da, de, dr):
+        qs = 0.5 * rho * speed * speed * s  # qbar S, eq 64 (N)
+        rate = 0.25 * rho * speed * s  # (kg/s)
+        qs_b, qs_c = qs * b, qs * c
+        rate_b, rate_c = rate * b, rate * c
+        rate_bb, rate_cc = rate_b * b, rate_c * c
+        lift = qs * (CL0 + CL_alpha * alpha + CL_de * de) + rate_c * CL_q * q_r  # eq 65
+        drag = qs * (CD0 + CD_alpha2 * alpha * alpha + CD_de * abs(de))  # eq 66
+        side = qs * (CY_beta * beta + CY_da * da + CY_dr * dr) + rate_b * (CY_p * p_r + CY_r * r_r)
+        roll = qs_b * (Cl_beta * beta + Cl_da * da + Cl_dr * dr) + rate_bb * (Cl_p * p_r + Cl_r * r_r)
+        pitch = qs_c * (Cm0 + Cm_alpha * alpha + Cm_de * de) + rate_cc * Cm_q * q_r
+        yaw = qs_b * (Cn_beta * beta + Cn_da * da + Cn_dr * dr) + rate_bb * (Cn_p * p_r + Cn_r * r_r)
+        # F_aero = C_bw [-D, Y, -L], C_bw = [[ca cb, -ca sb, -sa], [sb, cb, 0], [sa cb, -sa sb, ca]]
+        return (-drag * ca * cb - side * ca * sb + lift * sa,
+                -drag * sb + side * cb,
+                -drag * sa * cb - side * sa * sb - lift * ca,
+                roll, pitch, yaw)
+
+    return loads
+
+
+def _thrust_input(thrust: float, throttle: float, altitude: float, mach: float) -> float:
+    """The document's engine: T_E is the thrust input (the Actuators' thrust channel)."""
+    return thrust
+
+
+def document_aircraft(ac: AircraftData) -> Aircraft:
+    """The source document's aircraft (section 11, Table 2) from an `AircraftData`."""
+    ac.validate()
+    return Aircraft(name="document", mass=ac.mass, Ixx=ac.Ixx, Iyy=ac.Iyy, Izz=ac.Izz, Ixz=ac.Ixz,
+                    engine_x=ac.engine_x, engine_y=ac.engine_y, engine_z=ac.engine_z,
+                    nozzle_loss=ac.nozzle_loss, aerodynamics=linear_aerodynamics(ac),
+                    engine=_thrust_input, uses_throttle=False,
+                    recipe=(document_aircraft, (ac,))).validate()
