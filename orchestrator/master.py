@@ -119,9 +119,16 @@ class InProcessComponent:
     def __init__(self, name: str, model: str):
         self.name = name
         folder = FMU_FOLDERS[model]
-        facade = getattr(importlib.import_module(f"f16sim.fmus.{folder}.fmu"), model)
-        self.slave = facade(instance_name=name, resources=None)
+        self._facade = getattr(importlib.import_module(f"f16sim.fmus.{folder}.fmu"), model)
+        self.slave = self._facade(instance_name=name, resources=None)
         self.variables = {v.name: v for v in self.slave.vars.values()}
+        self._binding = None
+
+    def reset(self) -> None:
+        """As fmi2Reset in pythonfmu: a new facade object, bound as the old one was."""
+        self.slave = self._facade(instance_name=self.name, resources=None)
+        if self._binding is not None:
+            self.bind(*self._binding)
 
     def _refs(self, names):
         return [self.variables[n].value_reference for n in names]
@@ -145,6 +152,7 @@ class InProcessComponent:
             raise StepFailure(self.name, errors[-1])
 
     def bind(self, inputs: list[str], live: list[str], recorded: list[str]) -> None:
+        self._binding = (inputs, live, recorded)
         s = self.slave
         in_refs, live_refs, recorded_refs = self._refs(inputs), self._refs(live), self._refs(recorded)
         set_real, get_real, do_step = s.set_real, s.get_real, s.do_step
@@ -198,7 +206,8 @@ def simulate(system: SystemDescription, fmu_paths: dict[str, Path] | None, *,
              stop_conditions: list[StopCondition] = (), stop_on_nan: bool = True,
              mode: str = "fmi", scheme: str = "gauss-seidel",
              progress: Callable[[float], None] | None = None,
-             instances: dict[str, FmiComponent] | None = None) -> RunResult:
+             instances: dict[str, FmiComponent] | None = None,
+             consistent_initialization: bool = True) -> RunResult:
     """Run `system` for `duration` s at `step` s.
 
     fmu_paths: model name -> .fmu (mode "fmi"); ignored in mode "monolithic".
@@ -207,6 +216,9 @@ def simulate(system: SystemDescription, fmu_paths: dict[str, Path] | None, *,
     record: per component, the outputs to record (default: every Real output).
     stop_conditions: checked after every step; stop_on_nan: stop when a recorded value is NaN.
     A failure part-way returns what was recorded, with the reason and the time.
+    consistent_initialization: initialise every component with the initial outputs of its sources,
+    loops included (docs/master.md, "Initialisation"); False: in order only, a component whose
+    source comes later keeps its input start values (as fmpy's SSP master does; for comparisons).
     instances: component name -> an FmiComponent already instantiated (mode "fmi"; fmu_paths is
     then not used): each is reset (fmi2Reset) before the run and left open afterwards, so that
     many runs reuse one instantiation (a Monte Carlo campaign, orchestrator/campaign.py). A reused
@@ -236,7 +248,8 @@ def simulate(system: SystemDescription, fmu_paths: dict[str, Path] | None, *,
                 components[name] = (FmiComponent(name, fmu_paths[model]) if mode == "fmi"
                                      else InProcessComponent(name, model))
         return _run(system, components, n_steps, step, start_time, commands, parameters or {},
-                    record, decimation, stop_conditions, stop_on_nan, scheme, progress)
+                    record, decimation, stop_conditions, stop_on_nan, scheme, progress,
+                    consistent_initialization)
     finally:
         if not reused:  # reused instances belong to the caller
             for c in components.values():
@@ -255,7 +268,7 @@ def _real_outputs(component) -> list[str]:
 
 
 def _run(system, components, n_steps, h, t0, commands, parameters, record, decimation,
-         stop_conditions, stop_on_nan, scheme, progress) -> RunResult:
+         stop_conditions, stop_on_nan, scheme, progress, consistent_initialization=True) -> RunResult:
     order = system.order
     command_names = sorted({c.source_variable for c in system.connections if c.source_component == COMMANDS})
     missing = [n for n in command_names if n not in commands]
@@ -287,16 +300,36 @@ def _run(system, components, n_steps, h, t0, commands, parameters, record, decim
         plan = [position[(c.source_component, c.source_variable)] for c in conns]
         gathers.append(_gatherer(plan))
 
-    # Initialisation: commands at t0 and the start outputs of the components initialised before
-    # feed the initial inputs (later components' inputs keep their start values).
+    # Initialisation: the commands at t0, then each component in order with the initial outputs of
+    # the components before it; an input whose source comes later (the airframe -> environment
+    # loop) keeps its start value in this first pass. To close the loops, one more sweep in order
+    # resets and initialises again every component whose initial inputs now differ (the F-16:
+    # environment, airframe and sensors; a controller, and the actuators it drives). One sweep,
+    # not a fixed point: the environment's turbulence state depends on the airspeed it is given,
+    # and the airframe's air-relative airspeed on the turbulence, so a fixed point would be reached
+    # only to round-off, after a number of sweeps that depends on the whole system.
     bus[:n_commands] = [commands[n](t0) for n in command_names]
-    for name in order:
-        initial_inputs = {c.target_variable: bus[position[(c.source_component, c.source_variable)]]
-                          for c in system.inputs_of(name)}
+    used: dict[str, dict] = {}  # component -> the inputs it was initialised with
+
+    def initialize(name: str) -> None:
+        inputs = {c.target_variable: bus[position[(c.source_component, c.source_variable)]]
+                  for c in system.inputs_of(name)}
+        used[name] = {k: v for k, v in inputs.items() if v is not None}
         components[name].initialize({**system.parameters.get(name, {}), **parameters.get(name, {})},
-                                    {k: v for k, v in initial_inputs.items() if v is not None}, t0)
+                                    used[name], t0)
         first, end = spans[name]
         bus[first:end] = components[name].get_live()
+
+    def stale(name: str) -> bool:
+        return any(bus[position[(c.source_component, c.source_variable)]] != used[name].get(c.target_variable)
+                   for c in system.inputs_of(name))
+
+    for name in order:
+        initialize(name)
+    for name in order if consistent_initialization else ():
+        if stale(name):
+            components[name].reset()
+            initialize(name)
 
     signal_names = [f"{COMMANDS}.{n}" for n in command_names] + [
         f"{name}.{v}" for name in order for v in recorded[name]]

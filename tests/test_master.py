@@ -67,6 +67,28 @@ def test_jacobi_delays_a_chained_input_by_exactly_one_step():
     assert np.array_equal(jacobi[1:], gs[:-1])
 
 
+@pytest.mark.parametrize("mode", ["fmi", "monolithic"])
+def test_initialisation_closes_the_airframe_environment_loop(fmu_paths, mode):
+    """Trimmed level flight at 1000 m in still air: with the loop closed at initialisation the
+    environment starts from the airframe's altitude, so the recorded t = 0 sample (air data, load
+    factor) is the trim's and equals the next samples to round-off (the trim residual is < 1e-8).
+    Initialised in order only, the environment first sees its altitude input's start value (0 m),
+    and the airframe's t = 0 outputs use sea-level air: the density is 10 % off and the first
+    sample jumps."""
+    sc = short("trimmed-level", 0.003)
+    sc.decimation = 1
+    record = {"Environment": ["density"], "Airframe": ["dynamic_pressure", "load_factor"]}
+    kw = dict(record=record, stop_conditions=[])
+    closed = fly(sc, fmu_paths, mode, **kw)
+    sequential = fly(sc, fmu_paths, mode, consistent_initialization=False, **kw)
+    for name in ("Environment.density", "Airframe.dynamic_pressure", "Airframe.load_factor"):
+        values = closed.signals[name]
+        assert abs(values[0] - values[1]) <= 1e-9 * abs(values[1]), name
+        assert abs(sequential.signals[name][0] - values[1]) > 1e-3 * abs(values[1]), name
+        # After the first step both initialisations fly the same (the loop is closed by then).
+        assert np.array_equal(sequential.signals[name][1:], values[1:]), name
+
+
 def test_ground_crossing_stops_the_run_and_keeps_what_was_recorded(fmu_paths, tmp_path):
     """SPEC.md: with all surfaces at zero the document set-up reaches the ground after ~1.7 s."""
     sc = short("document", 5.0)

@@ -49,7 +49,10 @@ def archive(document, tmp_path_factory):
 @pytest.fixture(scope="module")
 def master_runs(document):
     fmus = {m: built_fmu(m) for m in set(document.system.components.values())}
+    # fmpy's SSP master initialises each FMU once, in order (a later source: the input's start
+    # value); ours does the same with consistent_initialization=False (docs/master.md).
     return {scheme: simulate(document.system, fmus, duration=document.duration, step=document.step,
+                             consistent_initialization=False,
                              commands=document.commands, parameters=document.parameters,
                              scheme=scheme, stop_on_nan=False)
             for scheme in ("jacobi", "gauss-seidel")}
