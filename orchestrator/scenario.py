@@ -298,11 +298,31 @@ def from_dict(data: dict, base_dir: Path = Path("."), default_name: str = "scena
 
         campaign = campaign_spec(data.get("campaign", {}), data.get("dispersions", {}), variables,
                                  signals)
+    _check_aircraft_parameters(parameters["Airframe"], campaign)
     return Scenario(
         name=str(data.get("name", default_name)), description=str(data.get("description", "")),
         duration=duration, step=step, scheme=scheme, system=system, parameters=parameters,
         commands=commands, decimation=decimation, signals=signals, stop_conditions=conditions,
         stop_on_nan=bool(stop.get("nan", True)), source=data, campaign=campaign)
+
+
+def _check_aircraft_parameters(airframe: dict, campaign) -> None:
+    """Refuse Airframe parameters (set or dispersed) that the chosen aircraft does not use: NASA's
+    F-16 takes its mass, inertia and aerodynamics from its files, the document's has no CG input."""
+    from ..fmus.airframe.data_sets import unused_parameters
+
+    aircraft = airframe.get("aircraft", "document")
+    unused = unused_parameters(aircraft)
+    dispersed = [d.key.partition(".")[2] for d in (campaign.dispersions if campaign else ())
+                 if d.key.partition(".")[0] == "Airframe"]
+    for name in [n for n in airframe if n in unused] + [n for n in dispersed if n in unused]:
+        where = "dispersions.Airframe" if name in dispersed else "parameters.Airframe"
+        raise ScenarioError(f"{where}.{name}: aircraft = {aircraft!r} does not use {name!r} "
+                            f"(docs/aircraft-data.md); "
+                            + ("NASA's F-16 takes mass, inertia, geometry and aerodynamics from "
+                               "its DaveML files: set or disperse cg_position instead"
+                               if aircraft == "nasa_f16" else
+                               "cg_position and aero_model apply to aircraft = 'nasa_f16'"))
 
 
 def _with_controller(table, system: SystemDescription) -> SystemDescription:

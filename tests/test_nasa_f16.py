@@ -344,3 +344,27 @@ def test_document_base_commands_are_refused_for_nasa_f16():
         scenario.from_dict({"aircraft": "nasa_f16", "duration": 1.0})
     with pytest.raises(ScenarioError, match="aircraft = 'f18'"):
         scenario.from_dict({"aircraft": "f18", "duration": 1.0})
+
+
+@pytest.mark.parametrize("table, message", [
+    ({"parameters": {"Airframe": {"mass": 9000.0}}}, "parameters.Airframe.mass: aircraft = 'nasa_f16' does not use 'mass'"),
+    ({"dispersions": {"Airframe": {"Iyy": {"normal": [7e4, 1e3]}}}},
+     "dispersions.Airframe.Iyy: aircraft = 'nasa_f16' does not use 'Iyy'"),
+])
+def test_parameters_the_nasa_f16_does_not_use_are_refused(table, message):
+    """Its mass, inertia and aerodynamics come from the DaveML files: setting or dispersing the
+    document's values would silently change nothing, so the scenario is refused."""
+    data = {"aircraft": "nasa_f16", "initial_condition": "trim",
+            "trim": {"airspeed": 150.0, "altitude": 3000.0}, "duration": 1.0, **table}
+    with pytest.raises(ScenarioError, match=message):
+        scenario.from_dict(data)
+    # The CG position does apply, set or dispersed.
+    data = {k: v for k, v in data.items() if k not in table}
+    data["dispersions"] = {"Airframe": {"cg_position": {"uniform": [0.25, 0.32]}}}
+    assert scenario.from_dict(data).campaign.dispersions[0].key == "Airframe.cg_position"
+
+
+def test_cg_position_is_refused_for_the_document_aircraft():
+    with pytest.raises(ScenarioError, match="aircraft = 'document' does not use 'cg_position'"):
+        scenario.from_dict({"duration": 1.0, "parameters": {"Airframe": {"cg_position": 0.3}}})
+

@@ -9,10 +9,19 @@ from __future__ import annotations
 
 from ..common.errors import ParameterError, check_range
 from .aircraft import Aircraft, document_aircraft
-from .aircraft_data import AircraftData
+from .aircraft_data import FIELD_NAMES, AircraftData
 from .nasa_f16 import REFERENCE_CG, nasa_f16_aircraft
 
 DATA_SETS = ("document", "nasa_f16")
+# The document's AircraftData fields that NASA's F-16 uses too: its files give no nozzle position.
+NASA_F16_SHARED_FIELDS = ("engine_x", "engine_y", "engine_z", "nozzle_loss")
+
+
+def unused_parameters(name: str) -> frozenset[str]:
+    """The Airframe parameters that data set `name` does not use (setting one is a mistake)."""
+    if name == "nasa_f16":
+        return frozenset(FIELD_NAMES) - frozenset(NASA_F16_SHARED_FIELDS)
+    return frozenset(("cg_position", "aero_model"))
 
 
 def build_aircraft(name: str, data: AircraftData, cg_position: float = REFERENCE_CG,

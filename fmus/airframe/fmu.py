@@ -24,7 +24,7 @@ from ..common.fmi_frame import SuiteSlave
 from .aircraft_data import F16_DOCUMENT, FIELD_NAMES, FIELD_TEXT, FIELD_UNITS, STANDARD_GRAVITY, AircraftData
 from .core import (DEFAULT_INPUTS, INPUT_NAMES, MAX_INTERNAL_STEP, OUTPUT_NAMES, AirframeModel,
                    InitialCondition)
-from .data_sets import build_aircraft
+from .data_sets import NASA_F16_SHARED_FIELDS, build_aircraft
 from .nasa_f16 import REFERENCE_CG
 
 # name -> (unit, description, min, max)
@@ -125,8 +125,6 @@ _INITIAL_LIMITS = {"airspeed": (0.0, None), "alpha": (-math.pi, math.pi), "beta"
 _AIRCRAFT_MIN = {"mass": 0.0, "Ixx": 0.0, "Iyy": 0.0, "Izz": 0.0, "wing_area": 0.0,
                  "wing_span": 0.0, "mean_chord": 0.0, "nozzle_loss": 0.0}
 _AIRCRAFT_MAX = {"nozzle_loss": 1.0}
-# The document fields that also apply to nasa_f16 (the NASA data give no nozzle position).
-_SHARED_FIELDS = ("engine_x", "engine_y", "engine_z", "nozzle_loss")
 
 # The 18 input values (INPUT_NAMES order) of a facade, read in one C-level call per step.
 _input_values = attrgetter(*INPUT_NAMES)
@@ -164,7 +162,7 @@ class Airframe(SuiteSlave):
                                "aircraft = nasa_f16: CG position in fractions of the MAC (0.35 = "
                                "the moment reference centre of the NASA data)", min=0.0, max=1.0)
         for name in FIELD_NAMES:
-            applies = "" if name in _SHARED_FIELDS else "; aircraft = document only"
+            applies = "" if name in NASA_F16_SHARED_FIELDS else "; aircraft = document only"
             self.declare_parameter(name, getattr(F16_DOCUMENT, name), FIELD_UNITS[name],
                                    FIELD_TEXT[name] + applies, min=_AIRCRAFT_MIN.get(name),
                                    max=_AIRCRAFT_MAX.get(name))
