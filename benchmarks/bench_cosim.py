@@ -1,8 +1,9 @@
 """Speed of the full four-FMU co-simulation vs the same models in-process (the FMI overhead).
 
-    python benchmarks/bench_cosim.py [--runs 5] [--duration 50] [--profile]
+    python benchmarks/bench_cosim.py [--runs 5] [--duration 50] [--profile] [--scenario NAME]
 
-The document scenario with moderate turbulence and the sensors on, at 1 ms. FMI and monolithic
+The document scenario with moderate turbulence and the sensors on, at 1 ms (or any scenario by
+name or path, as it is, e.g. nasa-f16-elevator-doublet-turbulence). FMI and monolithic
 runs alternate so that machine noise hits both alike; medians are reported, and the FMI/monolithic
 ratio is the median of the per-pair ratios. --profile adds where the time goes per FMU.
 """
@@ -67,8 +68,13 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--duration", type=float, default=50.0)
     parser.add_argument("--profile", action="store_true")
+    parser.add_argument("--scenario", help="a scenario instead of the document's in turbulence")
     args = parser.parse_args()
-    sc = document_with_turbulence(args.duration)
+    if args.scenario:
+        sc = scenario.load(args.scenario)
+        sc.duration = args.duration
+    else:
+        sc = document_with_turbulence(args.duration)
     build_dir = tempfile.mkdtemp(prefix="bench_cosim_")
     paths = {m: build_fmu(m, build_dir).path for m in sc.system.components.values()}
     walls = {"fmi": [], "monolithic": []}
@@ -79,7 +85,8 @@ def main() -> None:
             walls[mode].append(result.wall_time)
     steps = round(args.duration / sc.step)
     print(f"machine: {platform.machine()} {os.cpu_count()} cores, Python {platform.python_version()}; "
-          f"{args.duration:g} s at {sc.step * 1e3:g} ms, moderate turbulence, sensors on")
+          f"{args.duration:g} s at {sc.step * 1e3:g} ms, "
+          + (f"scenario {sc.name}" if args.scenario else "moderate turbulence, sensors on"))
     for mode, times in walls.items():
         wall = statistics.median(times)
         print(f"{mode:>11}: {wall:6.2f} s wall  {wall / steps * 1e6:6.1f} us/step  real-time factor "

@@ -216,13 +216,13 @@ def simulate(system: SystemDescription, fmu_paths: dict[str, Path] | None, *,
     record: per component, the outputs to record (default: every Real output).
     stop_conditions: checked after every step; stop_on_nan: stop when a recorded value is NaN.
     A failure part-way returns what was recorded, with the reason and the time.
-    consistent_initialization: initialise every component with the initial outputs of its sources,
-    loops included (docs/master.md, "Initialisation"); False: in order only, a component whose
-    source comes later keeps its input start values (as fmpy's SSP master does; for comparisons).
     instances: component name -> an FmiComponent already instantiated (mode "fmi"; fmu_paths is
     then not used): each is reset (fmi2Reset) before the run and left open afterwards, so that
     many runs reuse one instantiation (a Monte Carlo campaign, orchestrator/campaign.py). A reused
     instance gives the same run as a fresh one, bit for bit (tests/test_campaign.py).
+    consistent_initialization: initialise every component with the initial outputs of its sources,
+    loops included (docs/master.md, "Initialisation"); False: in order only, a component whose
+    source comes later keeps its input start values (as fmpy's SSP master does; for comparisons).
     """
     if scheme not in SCHEMES:
         raise ValueError(f"scheme = {scheme!r}: expected one of {SCHEMES}")
