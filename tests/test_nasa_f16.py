@@ -368,3 +368,37 @@ def test_cg_position_is_refused_for_the_document_aircraft():
     with pytest.raises(ScenarioError, match="aircraft = 'document' does not use 'cg_position'"):
         scenario.from_dict({"duration": 1.0, "parameters": {"Airframe": {"cg_position": 0.3}}})
 
+
+
+def _fly_pitch_attitude(data: dict, duration: float) -> tuple[np.ndarray, str]:
+    sc = scenario.from_dict(dict(data, duration=duration))
+    result = simulate(sc.system, None, duration=sc.duration, commands=sc.commands,
+                      parameters=sc.parameters, record={"Airframe": ["theta"]}, decimation=10,
+                      stop_conditions=sc.stop_conditions, mode="monolithic")
+    return result.signals["Airframe.theta"], result.stop_reason
+
+
+@pytest.mark.parametrize("seed", [1, 7])
+def test_flight_control_stabilises_the_relaxed_stability_f16(seed):
+    """At 35 % MAC the open-loop airframe diverges in pitch (one real root at +0.137 1/s: doubling
+    every 5 s). With the example Controller's pitch SAS and attitude hold (bundled scenario
+    nasa-f16-closed-loop-turbulence, moderate turbulence), the pitch attitude stays within 3 deg
+    of the trim for 20 s (measured: 1.5 deg with seed 1, twice that is the bound)."""
+    data = dict(scenario.load("nasa-f16-closed-loop-turbulence").source)
+    data["turbulence"] = dict(data["turbulence"], seed=seed)
+    trim_theta = scenario.from_dict(dict(data, duration=0.001)).parameters["Airframe"]["initial_theta"]
+    closed, reason = _fly_pitch_attitude(data, 20.0)
+    assert reason == "completed"
+    assert np.max(np.abs(closed - trim_theta)) < 3.0 * DEG
+
+
+def test_without_flight_control_the_relaxed_stability_f16_departs():
+    """The same flight without the controller (the scenario's own description): the divergence
+    grows from the turbulence's disturbance of a fraction of a degree, by e^(0.137 t), and carries
+    the pitch attitude more than 15 deg away from the trim within the scenario's 30 s (measured:
+    8 deg at 20 s, the nose through -60 deg at 30 s)."""
+    data = dict(scenario.load("nasa-f16-closed-loop-turbulence").source)
+    data.pop("controller")
+    trim_theta = scenario.from_dict(dict(data, duration=0.001)).parameters["Airframe"]["initial_theta"]
+    opened, _ = _fly_pitch_attitude(data, 30.0)
+    assert np.nanmax(np.abs(opened - trim_theta)) > 15.0 * DEG
