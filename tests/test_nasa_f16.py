@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from f16sim.fmus.airframe import daveml
 from f16sim.fmus.airframe.aircraft_data import F16_DOCUMENT
-from f16sim.fmus.airframe.core import DEFAULT_INPUTS, INPUT_NAMES, OUTPUT_NAMES, AirframeModel
+from f16sim.fmus.airframe.core import DEFAULT_INPUTS, INPUT_NAMES, OUTPUT_NAMES, AirframeModel, InitialCondition
 from f16sim.fmus.airframe.nasa_f16 import (
     AERO_FILE,
     INERTIA_FILE,
@@ -402,3 +402,62 @@ def test_without_flight_control_the_relaxed_stability_f16_departs():
     trim_theta = scenario.from_dict(dict(data, duration=0.001)).parameters["Airframe"]["initial_theta"]
     opened, _ = _fly_pitch_attitude(data, 30.0)
     assert np.nanmax(np.abs(opened - trim_theta)) > 15.0 * DEG
+
+
+def test_state_derivatives_at_stevens_lewis_test_point():
+    """Stevens & Lewis, Aircraft Control and Simulation, chapter 3: the F-16 model's published
+    check case, the state derivatives their program computes for a state and controls far from
+    trim (alpha 0.5 rad, beta -0.2 rad, rates near 1 rad/s, elevator 20 deg, aileron -15 deg in
+    their sign, rudder -20 deg, power 90 %, CG 40 % MAC, 10 000 ft). Their atmosphere and
+    g = 32.17 ft/s^2 are fed in as the airframe's inputs and parameter; their engine's angular
+    momentum (160 slug ft^2/s along body x; the NASA files have none) is added here as its
+    gyroscopic moment (0, -r h, q h). Kinematic derivatives (Euler rates, NED velocity) depend on
+    the state alone and agree to the seven printed digits (tolerance 2e-6 relative). The force and
+    moment derivatives come from their Fortran program, not from these DaveML files; measured
+    differences 0.002 % to 0.21 % (P'), so 0.3 %: a sign or CG-transfer error moves one of them
+    far more (the CG at 35 % instead of 40 %: Q' by 115 %; the aileron's sign: P' by 74 %; the
+    elevator's: Q' by 420 %)."""
+    slug_ft3 = SLUG / float(FT) ** 3  # slug/ft^3 -> kg/m^3
+    ft = float(FT)
+    altitude = 10_000.0  # ft
+    tfac = 1.0 - 0.703e-5 * altitude
+    rho, a = 2.377e-3 * tfac ** 4.14, math.sqrt(1.4 * 1716.3 * 519.0 * tfac)  # their atmosphere
+    aircraft = nasa_f16_aircraft(cg_position=0.40)
+    initial = InitialCondition(airspeed=500.0 * ft, alpha=0.5, beta=-0.2, p=0.7, q=-0.8, r=0.9,
+                               phi=-1.0, theta=1.0, psi=-1.0, x_N=1000.0 * ft, y_E=900.0 * ft,
+                               z_D=-altitude * ft)
+    values = dict(zip(INPUT_NAMES, DEFAULT_INPUTS), elevator=20.0 * DEG, aileron=15.0 * DEG,
+                  rudder=-20.0 * DEG, throttle=0.9, density=rho * slug_ft3, speed_of_sound=a * ft)
+    model = AirframeModel(aircraft, initial, gravity=32.17 * ft, inputs=list(values.values()))
+    x = model.state
+    d = model.derivative(x)
+    u, v, w = x[:3]
+    du, dv, dw = d[:3]
+    speed = math.sqrt(u * u + v * v + w * w)
+    speed_dot = (u * du + v * dv + w * dw) / speed
+    h_engine = 160.0 * SLUG * ft * ft  # kg m^2/s
+    det = aircraft.Ixx * aircraft.Izz - aircraft.Ixz ** 2
+    yaw_gyro, pitch_gyro = x[4] * h_engine, -x[5] * h_engine
+    out = model.outputs()
+    phi, theta, p, q, r = out["phi"], out["theta"], x[3], x[4], x[5]
+    got = {
+        "VT'": speed_dot / ft,
+        "alpha'": (u * dw - w * du) / (u * u + w * w),
+        "beta'": (speed * dv - v * speed_dot) / (speed * speed * math.cos(-0.2)),
+        "P'": d[3] + aircraft.Ixz * yaw_gyro / det,
+        "Q'": d[4] + pitch_gyro / aircraft.Iyy,
+        "R'": d[5] + aircraft.Ixx * yaw_gyro / det,
+    }
+    kinematic = {
+        "phi'": p + math.tan(theta) * (q * math.sin(phi) + r * math.cos(phi)),
+        "theta'": q * math.cos(phi) - r * math.sin(phi),
+        "psi'": (q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta),
+        "north'": d[10] / ft, "east'": d[11] / ft, "altitude'": -d[12] / ft,
+    }
+    published = {"VT'": -75.23724, "alpha'": -0.8813491, "beta'": -0.4759990, "phi'": 2.505734,
+                 "theta'": 0.3250820, "psi'": 2.145926, "P'": 12.62679, "Q'": 0.9649671,
+                 "R'": 0.5809759, "north'": 342.4439, "east'": -266.7707, "altitude'": 248.1241}
+    for name, value in got.items():
+        assert value == pytest.approx(published[name], rel=3e-3), name
+    for name, value in kinematic.items():
+        assert value == pytest.approx(published[name], rel=2e-6), name
