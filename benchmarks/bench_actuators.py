@@ -10,8 +10,7 @@ from __future__ import annotations
 import time
 
 from f16sim.fmus.actuators.core import CHANNEL_NAMES, TABLE_1, ActuatorSystem
-from f16sim.orchestrator.fmu_instance import FmuInstance
-from timing import H, arguments, built, report, time_fmu
+from timing import H, arguments, core_and_fmu, report
 
 
 def commands(k: int) -> list[float]:
@@ -31,16 +30,10 @@ def time_core(steps: int) -> float:
 
 def main() -> None:
     args = arguments(__doc__)
-    fmu_path = built("Actuators")
     inputs = [f"{c}_cmd" for c in CHANNEL_NAMES]
     outputs = [n for c in CHANNEL_NAMES for n in (c, f"{c}_rate")]
-    results = {"core": [], "FMU via fmpy": []}
-    with FmuInstance(fmu_path) as fmu:
-        fmu.initialize(inputs=dict(zip(inputs, commands(0))))
-        for _ in range(args.repeats):
-            results["core"].append(time_core(args.steps))
-            results["FMU via fmpy"].append(time_fmu(fmu, inputs, outputs, commands, args.steps))
-    report(results, args.steps)
+    report(core_and_fmu("Actuators", time_core, inputs, outputs, commands, args.steps, args.repeats),
+           args.steps)
 
 if __name__ == "__main__":
     main()

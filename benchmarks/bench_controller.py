@@ -12,8 +12,7 @@ import time
 
 from f16sim.fmus.controller.core import PILOT_CHANNELS, ControlLaw, Measurements
 from f16sim.fmus.controller.fmu import ATTITUDE_INPUTS, RATE_INPUTS
-from f16sim.orchestrator.fmu_instance import FmuInstance
-from timing import H, arguments, built, report, time_fmu
+from timing import H, arguments, core_and_fmu, report
 
 INPUTS = list(RATE_INPUTS) + list(ATTITUDE_INPUTS) + [f"pilot_{c}" for c in PILOT_CHANNELS]
 OUTPUTS = [f"{c}_cmd" for c in PILOT_CHANNELS]
@@ -35,13 +34,8 @@ def time_core(steps: int) -> float:
 
 def main() -> None:
     args = arguments(__doc__)
-    results = {"core": [], "FMU via fmpy": []}
-    with FmuInstance(built("Controller")) as fmu:
-        fmu.initialize(inputs=dict(zip(INPUTS, values(0))))
-        for _ in range(args.repeats):
-            results["core"].append(time_core(args.steps))
-            results["FMU via fmpy"].append(time_fmu(fmu, INPUTS, OUTPUTS, values, args.steps))
-    report(results, args.steps)
+    report(core_and_fmu("Controller", time_core, INPUTS, OUTPUTS, values, args.steps, args.repeats),
+           args.steps)
 
 
 if __name__ == "__main__":

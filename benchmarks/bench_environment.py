@@ -23,8 +23,7 @@ from f16sim.fmus.environment.turbulence import (
     DrydenTurbulence,
     TurbulenceParameters,
 )
-from f16sim.orchestrator.fmu_instance import FmuInstance
-from timing import H, arguments, built, report, time_fmu
+from timing import H, arguments, core_and_fmu, report
 
 PARAMETERS = {"turbulence_intensity": MODERATE, "seed": 1}
 
@@ -54,15 +53,9 @@ def time_vectorised(steps: int) -> float:
 
 def main() -> None:
     args = arguments(__doc__)
-    fmu_path = built("Environment")
-    results = {"core": [], "FMU via fmpy": [], "core run()": []}
-    with FmuInstance(fmu_path) as fmu:
-        fmu.initialize(parameters=PARAMETERS, inputs=dict(zip(("altitude", "airspeed"), inputs(0))))
-        for _ in range(args.repeats):
-            results["core"].append(time_core(args.steps))
-            results["FMU via fmpy"].append(time_fmu(fmu, ("altitude", "airspeed"), OUTPUT_NAMES, inputs,
-                                                    args.steps))
-            results["core run()"].append(time_vectorised(100 * args.steps))
+    results = core_and_fmu("Environment", time_core, ("altitude", "airspeed"), OUTPUT_NAMES, inputs,
+                           args.steps, args.repeats, parameters=PARAMETERS,
+                           extras={"core run()": lambda: time_vectorised(100 * args.steps)})
     report(results, {"core": args.steps, "FMU via fmpy": args.steps, "core run()": 100 * args.steps})
 
 if __name__ == "__main__":

@@ -21,8 +21,7 @@ from f16sim.fmus.sensors.core import (
     InertialMeasurementUnit,
     axis_generator,
 )
-from f16sim.orchestrator.fmu_instance import FmuInstance
-from timing import H, arguments, built, report, time_fmu
+from timing import H, arguments, core_and_fmu, report
 
 INPUTS = [f"specific_force_{a}" for a in AXES] + [f"angular_rate_{a}" for a in AXES]
 OUTPUTS = [f"{n}_measured" for n in INPUTS] + [f"{s}_bias_{a}_truth" for s in ("accel", "gyro")
@@ -57,15 +56,9 @@ def time_noise_blocks(steps: int) -> float:
 
 def main() -> None:
     args = arguments(__doc__)
-    fmu_path = built("Sensors")
-    results = {"core": [], "FMU via fmpy": []}
-    noise_times = []
-    with FmuInstance(fmu_path) as fmu:
-        fmu.initialize(inputs=dict(zip(INPUTS, true_inputs(0))))
-        for _ in range(args.repeats):
-            results["core"].append(time_core(args.steps))
-            results["FMU via fmpy"].append(time_fmu(fmu, INPUTS, OUTPUTS, true_inputs, args.steps))
-            noise_times.append(time_noise_blocks(args.steps))
+    results = core_and_fmu("Sensors", time_core, INPUTS, OUTPUTS, true_inputs, args.steps, args.repeats,
+                           extras={"noise": lambda: time_noise_blocks(args.steps)})
+    noise_times = results.pop("noise")
     report(results, args.steps)
     noise = statistics.median(noise_times) / args.steps
     print(f"  noise blocks: {noise * 1e6:8.2f} us/step  "

@@ -55,6 +55,24 @@ def time_fmu(fmu: FmuInstance, inputs: Sequence[str], outputs: Sequence[str],
     return time.perf_counter() - start
 
 
+def core_and_fmu(name: str, time_core: Callable[[int], float], inputs: Sequence[str],
+                 outputs: Sequence[str], values: Callable[[int], Sequence[float]], steps: int,
+                 repeats: int, parameters: dict | None = None,
+                 extras: dict[str, Callable[[], float]] | None = None) -> dict[str, list[float]]:
+    """Seconds per repeat of the core (`time_core(steps)`) and of the FMU `name` through fmpy
+    (`time_fmu`, initialised with `parameters` and values(0)), measured in turn; `extras`, label ->
+    a timing without arguments, are measured in the same turn."""
+    results: dict[str, list[float]] = {"core": [], "FMU via fmpy": [], **{k: [] for k in extras or {}}}
+    with FmuInstance(built(name)) as fmu:
+        fmu.initialize(parameters=parameters, inputs=dict(zip(inputs, values(0))))
+        for _ in range(repeats):
+            results["core"].append(time_core(steps))
+            results["FMU via fmpy"].append(time_fmu(fmu, inputs, outputs, values, steps))
+            for label, timing in (extras or {}).items():
+                results[label].append(timing())
+    return results
+
+
 def report(results: dict[str, list[float]], steps: int | dict[str, int]) -> None:
     """Print us/step and real-time factor per label (medians), and the FMU/core ratio if both ran."""
     print(machine())
