@@ -262,8 +262,10 @@ def _start(eq: _Equations, low: np.ndarray, high: np.ndarray) -> np.ndarray:
 
     def scan(i: int, row: int, n: int = 81) -> None:
         best = math.inf
-        for value in np.linspace(0.9 * low[i], 0.9 * high[i], n) if i == 0 else np.linspace(
-                inner_low[i], inner_high[i], n):
+        # alpha within 90 % of its bound: the start stays clear of the alpha limit
+        grid = (np.linspace(0.9 * low[i], 0.9 * high[i], n) if i == 0
+                else np.linspace(inner_low[i], inner_high[i], n))
+        for value in grid:
             trial = z.copy()
             trial[i] = value
             if i == 0:
