@@ -14,7 +14,6 @@ ratios. Every campaign's metrics are checked equal to the serial ones.
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import tempfile
 import time
@@ -94,7 +93,6 @@ def main() -> None:
     overhead = [s / a for s, a in zip(rates["serial"], rates["1 worker"])]
     print(f"2 workers / 1 worker (paired): median speed-up {statistics.median(ratios):.2f}; "
           f"serial / 1 worker: {statistics.median(overhead):.2f}")
-    os._exit(0)  # the FMU instances of this process are closed; skip native teardown (docs/pythonfmu.md)
 
 
 if __name__ == "__main__":

@@ -66,5 +66,3 @@ def main() -> None:
 
 if __name__ == "__main__":
     main()
-    sys.stdout.flush()
-    os._exit(0)  # no native destructors at exit (docs/pythonfmu.md)

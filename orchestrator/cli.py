@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
 from pathlib import Path
 
@@ -62,6 +61,8 @@ def _run(args) -> int:
             v = result.signals[name] * factor
             print(f"{label:14}{v[-1]:12.4g}{v.min():12.4g}{v.max():12.4g}  {unit}")
     print(f"results: {folder}")
+    if result.stop_reason.startswith("interrupted"):
+        return 130  # the shell's code for Ctrl-C, given as an exit status: the run ended cleanly
     return 1 if result.failed else 0
 
 
@@ -236,7 +237,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("names", nargs="*", help=f"FMUs to build (default all: {', '.join(build.FMU_FOLDERS)})")
     p.add_argument("--out", default=str(build.DEFAULT_BUILD_DIR), help="output folder (default %(default)s)")
     p.add_argument("--force", action="store_true", help="rebuild even when up to date")
-    p.set_defaults(handler=lambda a: build.main([*a.names, "--out", a.out] + (["--force"] if a.force else [])))
+    p.add_argument("--export-library", choices=("auto", "f16sim", "pythonfmu"), default=None,
+                   help="the FMUs' native library: auto (default: f16sim where a C compiler is found), "
+                        "f16sim, or pythonfmu's prebuilt one (docs/interop.md)")
+    p.set_defaults(handler=lambda a: build.main([*a.names, "--out", a.out] + (["--force"] if a.force else [])
+                                                + (["--export-library", a.export_library] if a.export_library else [])))
 
     p = commands.add_parser("trim", help="trim for a flight condition; print the trim and the modes")
     _add_trim_arguments(p, out_required=False)
@@ -276,16 +281,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def entry() -> None:
-    """The console command: run main(), then leave without the interpreter's teardown.
-
-    Everything a run writes is closed before main() returns. Skipping the teardown keeps native
-    libraries (the pythonfmu binary) from running destructors after Python has freed the objects
-    they point to, a defect of pythonfmu 0.7.0 at process exit (docs/pythonfmu.md).
-    """
-    code = main()
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(code)
+    """The console command."""
+    sys.exit(main())
 
 
 if __name__ == "__main__":

@@ -36,26 +36,6 @@ _INSTANCES: "weakref.WeakValueDictionary[int, FmuInstance]" = weakref.WeakValueD
 _KEYS = itertools.count(1)
 
 
-def _release_pythonfmu_state(library) -> None:
-    """Drop pythonfmu's process-wide interpreter handle now, while Python is alive.
-
-    A pythonfmu 0.7.0 library is never unloaded by dlclose (its C++ unique symbols make it
-    NODELETE), so its static `std::shared_ptr<PyState>` is destroyed by the exit handlers, and
-    afterwards the library's destructor `finalizePythonInterpreter()` assigns nullptr to that
-    destroyed shared_ptr: a use-after-free of its control block that corrupts the heap at exit in
-    a fraction of processes (valgrind: "Invalid read ... in finalizePythonInterpreter", block freed
-    by __run_exit_handlers). Calling the exported function here empties the shared_ptr first, so
-    both exit-time destructors find it empty. Instances still alive keep their own reference.
-    """
-    try:
-        release = library.finalizePythonInterpreter
-    except AttributeError:
-        return  # not a pythonfmu FMU
-    release.restype = None
-    release.argtypes = []
-    release()
-
-
 class FmuError(RuntimeError):
     """An FMI call failed; the message holds the FMU's logged errors."""
 
@@ -88,7 +68,7 @@ class FmuInstance:
         self._slave = FMU2Slave(guid=self.model_description.guid, unzipDirectory=str(self.unzip_dir),
                                 modelIdentifier=self.model_description.coSimulation.modelIdentifier,
                                 instanceName=self.name)
-        # loggingOn: pythonfmu 0.7.0 forwards no message at all without it, errors included.
+        # loggingOn: pythonfmu 0.7.0's library forwards no message at all without it, errors included.
         self._call(self._slave.instantiate, callbacks=self._callbacks, loggingOn=True)
         self._alive = True
         self.time = 0.0
@@ -199,7 +179,6 @@ class FmuInstance:
                 self._slave.terminate()
             except Exception:
                 pass  # a failed instance may refuse terminate; freeing it is still required
-            _release_pythonfmu_state(self._slave.dll)
             self._slave.freeInstance()
         if self._own_unzip_dir:
             shutil.rmtree(self._own_unzip_dir, ignore_errors=True)

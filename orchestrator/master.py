@@ -18,6 +18,8 @@ from __future__ import annotations
 import ctypes
 import importlib
 import math
+import signal
+import threading
 import time
 from dataclasses import dataclass
 from operator import itemgetter
@@ -355,8 +357,11 @@ def _run(system, components, n_steps, h, t0, commands, parameters, record, decim
     jacobi = scheme == "jacobi"
     command_functions = [getattr(commands[n], "function", commands[n]) for n in command_names]
     k = 0
+    interrupt = _CtrlC()
     try:
         for k in range(n_steps):
+            if interrupt.pressed:
+                raise KeyboardInterrupt
             t = t0 + k * h
             bus[:n_commands] = [f(t) for f in command_functions]
             source = bus[:] if jacobi else bus  # Jacobi: every input sees the values at t
@@ -390,6 +395,8 @@ def _run(system, components, n_steps, h, t0, commands, parameters, record, decim
         stop_reason, failed = f"failed at t = {t:.4f} s: {exc}", True
     except KeyboardInterrupt:
         stop_reason, failed = f"interrupted at t = {t:.4f} s", True
+    finally:
+        interrupt.restore()
     wall = time.perf_counter() - wall_start
     units = {}
     for name in signal_names:
@@ -407,6 +414,34 @@ def _gatherer(plan: list[int]):
         single = plan[0]
         return lambda bus: (bus[single],)
     return itemgetter(*plan)
+
+
+class _CtrlC:
+    """Ctrl-C during the stepping loop, taken between steps, never inside an FMU's code.
+
+    Python raises KeyboardInterrupt wherever the main thread is when SIGINT arrives: in an FMU
+    instance, that is inside its Python code, called from its native library, which then fails the
+    FMI call mid-step. This handler only notes the signal; the loop stops at the next step boundary
+    with every component whole, and the run ends "interrupted" like any other stop, keeping what it
+    recorded. Installed only in the main thread (signal handlers cannot be set elsewhere, e.g. in a
+    Dask worker's task thread); a second Ctrl-C raises KeyboardInterrupt at once, as usual.
+    """
+
+    def __init__(self):
+        self.pressed = False
+        self._installed = threading.current_thread() is threading.main_thread()
+        if self._installed:
+            self._previous = signal.signal(signal.SIGINT, self._note)
+
+    def _note(self, signum, frame):
+        if self.pressed:
+            raise KeyboardInterrupt
+        self.pressed = True
+
+    def restore(self) -> None:
+        if self._installed:
+            signal.signal(signal.SIGINT, self._previous)
+            self._installed = False
 
 
 class _Stop(Exception):

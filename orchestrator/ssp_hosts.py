@@ -4,9 +4,8 @@
 
 Writes OUT.npz: `time` (the end of each step, s), one array per "Component.variable" Real output,
 and `wall_time` (s, the stepping loop only). --no-record (libcosim only; fmpy's master always
-records every connector) reads the outputs once at the end, for timing the stepping alone. Used by tests/test_ssp.py and benchmarks/bench_ssp.py;
-run in a child process, which leaves with os._exit once the results are written, because the
-pythonfmu 0.7.0 binary can corrupt the heap when libraries unload at exit (docs/pythonfmu.md).
+records every connector) reads the outputs once at the end, for timing the stepping alone. Used by tests/test_ssp.py and benchmarks/bench_ssp.py,
+in a child process that exits normally (the tests check its exit status).
 
 What each tool does (docs/interop.md):
 - libcosim: fixed-step algorithm, every FMU stepped over [t, t + h] with the inputs transferred at
@@ -21,7 +20,6 @@ What each tool does (docs/interop.md):
 """
 from __future__ import annotations
 
-import os
 import shutil
 import sys
 import tempfile
@@ -152,12 +150,4 @@ def main(argv: list[str]) -> None:
 
 
 if __name__ == "__main__":
-    try:
-        main(sys.argv[1:])
-    except BaseException:  # report, then leave without running native destructors
-        import traceback
-        traceback.print_exc()
-        sys.stderr.flush()
-        os._exit(1)
-    sys.stdout.flush()
-    os._exit(0)
+    main(sys.argv[1:])

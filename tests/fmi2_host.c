@@ -5,15 +5,14 @@
  * dlopen()s the FMU's shared library, instantiates it (loggingOn), sets the given Real inputs
  * before initialisation and before every step, steps STEPS times, and prints "VR VALUE" (%.17g)
  * for each requested Real output. Exit codes: 0 ok, 2 usage, 3 load, 4 an FMI call failed.
- * It leaves with _exit() after fmi2FreeInstance, without dlclose(): see docs/interop.md (the
- * pythonfmu 0.7.0 binary may corrupt the heap when its library is unloaded at exit).
+ * It leaves as a host should: the instance freed (also after a failed call), the library
+ * unloaded with dlclose, and a normal return from main, so exit handlers and destructors run.
  */
 #include <dlfcn.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
 
 #include "fmi2Functions.h"
 
@@ -35,7 +34,7 @@ static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status
 #define CHECK(call) \
     do { fmi2Status s_ = (call); \
          if (s_ > fmi2Warning) { fprintf(stderr, "%s failed: status %d\n", #call, (int)s_); \
-                                 fflush(stderr); _exit(4); } } while (0)
+                                 fmi2FreeInstance(c); dlclose(library); return 4; } } while (0)
 
 int main(int argc, char** argv) {
     if (argc < 6) {
@@ -82,7 +81,6 @@ int main(int argc, char** argv) {
     for (size_t i = 0; i < n_out; ++i) printf("%u %.17g\n", (unsigned)out_vr[i], out_value[i]);
     CHECK(fmi2Terminate(c));
     fmi2FreeInstance(c);
-    fflush(stdout);
-    fflush(stderr);
-    _exit(0);
+    dlclose(library);
+    return 0;
 }

@@ -1,21 +1,17 @@
 """A non-Python FMI host (issue 7): a C program, compiled here against the FMI 2.0 headers that fmpy
 ships, dlopen()s each FMU's binary, instantiates it, steps it 1000 times and prints its outputs.
 
-pythonfmu's binary does not link libpython; the host process needs the host Python's shared
-libpython loaded first (LD_PRELOAD, found from sysconfig LDLIBRARY/LIBDIR) and a PYTHONPATH with
-the FMUs' runtime requirements (this venv's site-packages: numpy, scipy, pythonfmu). See
-docs/interop.md; `interop_environment` below is exactly what it describes.
+The host runs from a bare environment (no LD_PRELOAD, no PYTHONPATH, not even PATH): the FMU's
+own loader finds the Python it was built with (fmus/export). See docs/interop.md.
 
 The outputs must equal, bit for bit, those of the same FMU driven through fmpy with the same
 inputs: the same Python code runs in both hosts, so any difference would be the host's fault.
 """
 from __future__ import annotations
 
-import os
 import shutil
 import subprocess
 import sys
-import sysconfig
 from pathlib import Path
 
 import numpy as np
@@ -34,11 +30,7 @@ INPUTS = {"Actuators": {"elevator_cmd": 0.1, "thrust_cmd": 20000.0}, "Environmen
           "Controller": {"pitch_rate_measured": 0.01, "yaw_rate_measured": 0.02, "pitch_attitude": 0.05}}
 
 
-def interop_environment() -> dict[str, str]:
-    """The environment a C/C++ host process needs to run the suite's FMUs (docs/interop.md)."""
-    libpython = Path(sysconfig.get_config_var("LIBDIR")) / sysconfig.get_config_var("LDLIBRARY")
-    return dict(os.environ, LD_PRELOAD=str(libpython),
-                PYTHONPATH=sysconfig.get_paths()["purelib"], PYTHONNOUSERSITE="1")
+BARE_ENVIRONMENT: dict[str, str] = {}  # what a C host needs set up to run the suite's FMUs: nothing
 
 
 @pytest.fixture(scope="module")
@@ -47,17 +39,12 @@ def host(tmp_path_factory) -> Path:
     if compiler is None:
         pytest.skip("no C compiler (gcc/cc) on this machine: the C host test needs one")
     if not sys.platform.startswith("linux"):
-        pytest.skip("the C host test is written for Linux (dlopen, LD_PRELOAD)")
+        pytest.skip("the C host test is written for Linux (dlopen)")
     headers = Path(__import__("fmpy").__file__).parent / "c-code"
     exe = tmp_path_factory.mktemp("c_host") / "fmi2_host"
     subprocess.run([compiler, "-std=c99", "-D_DEFAULT_SOURCE", "-Wall", "-Werror", "-O1", f"-I{headers}",
                     str(SOURCE), "-o", str(exe), "-ldl"], check=True, capture_output=True, text=True)
     return exe
-
-
-def test_libpython_found():
-    libpython = Path(interop_environment()["LD_PRELOAD"])
-    assert libpython.exists(), f"{libpython}: this Python has no shared libpython (built without --enable-shared)"
 
 
 @pytest.mark.parametrize("name", list(FMU_FOLDERS))
@@ -71,7 +58,7 @@ def test_c_host_steps_each_fmu_1000_times(name, host, tmp_path):
     args = [str(host), str(binary), (folder / "resources").as_uri(), md.guid, str(STEPS), repr(STEP)]
     args += [f"in:{variables[n].valueReference}={v!r}" for n, v in INPUTS[name].items()]
     args += [f"out:{variables[n].valueReference}" for n in outputs]
-    proc = subprocess.run(args, capture_output=True, text=True, env=interop_environment(), timeout=60)
+    proc = subprocess.run(args, capture_output=True, text=True, env=BARE_ENVIRONMENT, timeout=60)
     assert proc.returncode == 0, proc.stderr[-2000:]
     printed = dict(line.split() for line in proc.stdout.splitlines())
     from_c = np.array([float(printed[str(variables[n].valueReference)]) for n in outputs])
@@ -93,8 +80,8 @@ def test_c_host_steps_each_fmu_1000_times(name, host, tmp_path):
 
 
 def test_c_host_gets_an_error_status_and_a_readable_message(host, tmp_path):
-    """A bad parameter: the C host sees a failing FMI call (its exit code 4) and the FMU's log
-    message with the variable, the value and the range, not a crash of the host."""
+    """A bad parameter: the C host sees fmi2ExitInitializationMode fail with fmi2Error (its exit
+    code 4) and the FMU's log message with the variable, the value and the range, not a crash."""
     fmu = built_fmu("Actuators")
     folder = Path(extract(str(fmu), str(tmp_path / "a")))
     md = read_model_description(str(fmu))
@@ -102,7 +89,8 @@ def test_c_host_gets_an_error_status_and_a_readable_message(host, tmp_path):
     binary = folder / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"
     proc = subprocess.run([str(host), str(binary), (folder / "resources").as_uri(), md.guid, "10",
                            repr(STEP), f"in:{wn.valueReference}=-1.0"],
-                          capture_output=True, text=True, env=interop_environment(), timeout=60)
+                          capture_output=True, text=True, env=BARE_ENVIRONMENT, timeout=60)
     assert proc.returncode == 4, (proc.returncode, proc.stderr[-2000:])
     assert "elevator_wn = -1 is outside the allowed range (0, inf) rad/s" in proc.stderr
     assert "status 3" in proc.stderr  # logged with fmi2Error (3)
+    assert "fmi2ExitInitializationMode(c) failed: status 3" in proc.stderr  # refused at initialisation

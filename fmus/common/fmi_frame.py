@@ -10,8 +10,12 @@ pythonfmu 0.7.0 writes no units, no min/max, and an incomplete ModelStructure. `
 - a DefaultExperiment with the suite's 1 ms step;
 - error reporting that survives every host: a `ModelError` raised by a core during initialisation
   or a step is sent through the FMU's logger with status fmi2Error and the message first (pythonfmu
-  turns an escaping exception into fmi2Fatal with an empty category, which some hosts drop). The
-  step then returns fmi2Discard, and every later step repeats the message: the instance is failed.
+  turns an escaping exception into fmi2Fatal with an empty category, which some hosts drop).
+  Refused parameters fail fmi2ExitInitializationMode with fmi2Error (the f16sim export library maps
+  the False returned here; pythonfmu's library ignores it, and the first step reports instead); a
+  failed step returns fmi2Discard, and every later step repeats the message: the instance is failed.
+- with pythonfmu's own export library (the fallback of fmus/export), the exit fix that library
+  lacks (`_finalize_pythonfmu_first`).
 - FMU state (fmi2GetFMUstate/SetFMUstate/SerializeFMUstate, built with canGetAndSetFMUstate and
   canSerializeFMUstate): the state is everything the facade holds (see `_get_fmu_state`).
 
@@ -21,8 +25,12 @@ parameter values in `initialize_model()` and advances it in `step_model()`. It h
 from __future__ import annotations
 
 import copy
+import ctypes
+import os
 import pickle
+import sys
 import traceback
+from pathlib import Path
 from abc import abstractmethod
 from typing import Optional
 from xml.etree.ElementTree import Element, SubElement
@@ -50,6 +58,7 @@ class SuiteSlave(Fmi2Slave):
         # Everything in the instance dict from here on (variable values, the physics core, the
         # facade's bookkeeping, `_failure`) is the FMU state; these names are the frame's own.
         self._frame_attributes = frozenset(vars(self)) - {"_failure"} | {"_frame_attributes"}
+        _finalize_pythonfmu_first(self.resources, type(self).__name__)
 
     # -- declaring variables -------------------------------------------------------------------
     def declare_parameter(self, name: str, start, unit: str, description: str,
@@ -157,11 +166,14 @@ class SuiteSlave(Fmi2Slave):
     def step_model(self, current_time: float, step_size: float) -> None:
         """Advance the physics core over [current_time, current_time + step_size]."""
 
-    def exit_initialization_mode(self):
+    def exit_initialization_mode(self) -> bool:
+        """False (fmi2Error) if the core refused the parameters or initial inputs; logged why."""
         try:
             self.initialize_model()
         except Exception as exc:
             self._fail(exc, "initialisation")
+            return False
+        return True
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         if self._failure is not None:  # failed earlier: refuse, and say why again
@@ -225,3 +237,28 @@ class SuiteSlave(Fmi2Slave):
         values = self.__dict__
         return [values[n] for n in names]
 
+
+def _finalize_pythonfmu_first(resources: str | None, model_identifier: str) -> None:
+    """With pythonfmu 0.7.0's export library: have it end Python first at exit, not last.
+
+    That library keeps the interpreter in a static `std::shared_ptr<PyState>` and resets it from its
+    library destructor, which runs after the exit handlers have destroyed that shared_ptr (a
+    use-after-free), and finalises Python from a C++ static destructor after the extension modules
+    loaded since (scipy's) have destroyed their own statics. Registering its exported
+    `finalizePythonInterpreter` with the C library's exit handlers here, after the FMU's imports,
+    makes it run before both (exit handlers run last-registered first): Python is finalised while
+    every extension is alive, and the destructors later find the shared_ptr empty. Done at every
+    instantiation, so it stays after the extensions of every FMU instantiated so far. Nothing to do
+    for the f16sim export library (it has no such symbol) or outside an FMU (no library loaded).
+    """
+    if resources is None or not sys.platform.startswith("linux"):
+        return
+    binary = Path(resources).parent / "binaries" / "linux64" / f"{model_identifier}.so"
+    try:  # RTLD_NOLOAD: only the copy the host has already loaded, never a second one
+        library = ctypes.CDLL(str(binary), mode=os.RTLD_NOLOAD)
+        finalize = library.finalizePythonInterpreter
+    except (OSError, AttributeError):
+        return
+    libc = ctypes.CDLL(None)
+    libc.__cxa_atexit.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
+    libc.__cxa_atexit(ctypes.cast(finalize, ctypes.c_void_p), None, None)

@@ -1,0 +1,770 @@
+/* The FMI 2.0 co-simulation functions of an f16sim FMU, calling its Python class (README.md here).
+ *
+ * The FMU's Python side is a pythonfmu `Fmi2Slave` subclass (fmus/common/fmi_frame.py); this file
+ * drives it through the same methods pythonfmu's own export library calls (setup_experiment,
+ * do_step, get_real, ..., _get_fmu_state), so the Python code is the same for both libraries.
+ * What differs is the lifetime of Python and the meaning of failures:
+ *
+ * - Python is never finalised from a destructor. If the host already runs Python (fmpy,
+ *   libcosimpy), the host owns it and the bridge never finalises it. If the bridge started it (a C
+ *   host), an exit handler finalises it, registered again whenever the set of loaded modules grew:
+ *   exit handlers run last-registered first, so Python is finalised while every extension module
+ *   it loaded (scipy's, with C++ static destructors of their own) is still intact, the same order
+ *   as in the `python` program. After that no FMI call touches Python any more.
+ * - A Python exception fails that call with fmi2Error and a logged message; the instance stays
+ *   whole (pythonfmu 0.7.0 frees the instance's objects and answers fmi2Fatal, then frees them
+ *   again in fmi2FreeInstance). A KeyboardInterrupt raised inside the FMU's code is re-delivered
+ *   to a Python host with PyErr_SetInterrupt, so its Ctrl-C handling sees it.
+ * - exit_initialization_mode() returning False means the parameters were refused: fmi2Error.
+ * - Warnings and errors reach the host's logger whatever loggingOn says; messages with status OK
+ *   only with loggingOn (and, if fmi2SetDebugLogging named categories, only those).
+ * - The module is imported once and its class taken from it; its file is not executed again and
+ *   no reference the bridge does not own is released.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2FunctionTypes.h"
+#include "f16sim_bridge.h"
+
+#define EXPORT __attribute__((visibility("default")))
+
+static int we_own_python = 0;     /* the bridge started the interpreter (a C host) */
+static int python_finalized = 0;  /* ... and it has been finalised at exit: Python is gone */
+static Py_ssize_t modules_at_last_registration = 0;
+
+typedef struct {
+    char* name;
+    char* resources;  /* the resources folder, a plain path */
+    fmi2CallbackFunctions callbacks;
+    int logging_on;
+    char** categories;
+    size_t n_categories;
+    PyObject* slave_class;
+    PyObject* slave;
+    PyObject* log_queue;
+    PyObject* strings;  /* the bytes behind the last fmi2GetString answer */
+    double last_successful_time;
+    int wants_to_terminate;
+} Instance;
+
+static char* copy_text(const char* text)
+{
+    size_t n = strlen(text ? text : "") + 1;
+    char* copy = malloc(n);
+    if (copy != NULL) memcpy(copy, text ? text : "", n);
+    return copy;
+}
+
+/* ---- logging --------------------------------------------------------------------------------- */
+
+static int category_enabled(const Instance* inst, const char* category)
+{
+    if (inst->n_categories == 0) return 1;
+    for (size_t i = 0; i < inst->n_categories; i++)
+        if (category != NULL && strcmp(inst->categories[i], category) == 0) return 1;
+    return 0;
+}
+
+static void log_message(const Instance* inst, fmi2Status status, const char* category, const char* text)
+{
+    if (inst->callbacks.logger == NULL) return;
+    if (status == fmi2OK && !(inst->logging_on && category_enabled(inst, category))) return;
+    inst->callbacks.logger(inst->callbacks.componentEnvironment, inst->name, status, category, "%s", text);
+}
+
+/* Sends the messages the Python side queued (Fmi2Slave.log) to the host's logger. */
+static void flush_log(Instance* inst)
+{
+    if (inst->log_queue == NULL || !PyList_Check(inst->log_queue)) return;
+    Py_ssize_t n = PyList_Size(inst->log_queue);
+    for (Py_ssize_t i = 0; i < n; i++) {
+        PyObject* item = PyList_GetItem(inst->log_queue, i);
+        PyObject* status = PyObject_GetAttrString(item, "status");
+        PyObject* category = PyObject_GetAttrString(item, "category");
+        PyObject* msg = PyObject_GetAttrString(item, "msg");
+        PyObject* text = msg ? PyObject_Str(msg) : NULL;
+        long code = status ? PyLong_AsLong(status) : (long)fmi2Error;
+        const char* category_text = (category && PyUnicode_Check(category)) ? PyUnicode_AsUTF8(category) : NULL;
+        const char* message = text ? PyUnicode_AsUTF8(text) : NULL;
+        if (code < fmi2OK || code > fmi2Pending) code = fmi2Error;
+        log_message(inst, (fmi2Status)code, category_text, message ? message : "(unprintable message)");
+        Py_XDECREF(status);
+        Py_XDECREF(category);
+        Py_XDECREF(msg);
+        Py_XDECREF(text);
+        PyErr_Clear();
+    }
+    PyList_SetSlice(inst->log_queue, 0, n, NULL);
+    PyErr_Clear();
+}
+
+/* Logs the pending Python exception as the failure of `call`; returns fmi2Error. */
+static fmi2Status fail(Instance* inst, const char* call, const char* advice)
+{
+    PyObject *type, *value, *traceback;
+    PyErr_Fetch(&type, &value, &traceback);
+    PyErr_NormalizeException(&type, &value, &traceback);
+    int interrupted = type != NULL && PyErr_GivenExceptionMatches(type, PyExc_KeyboardInterrupt);
+    PyObject* text = NULL;
+    if (!interrupted && type != NULL) {
+        PyObject* module = PyImport_ImportModule("traceback");
+        PyObject* lines = module ? PyObject_CallMethod(module, "format_exception", "OOO", type,
+                                                       value ? value : Py_None,
+                                                       traceback ? traceback : Py_None) : NULL;
+        PyObject* empty = PyUnicode_FromString("");
+        text = (lines && empty) ? PyUnicode_Join(empty, lines) : NULL;
+        Py_XDECREF(module);
+        Py_XDECREF(lines);
+        Py_XDECREF(empty);
+    }
+    PyErr_Clear();
+    const char* detail = text ? PyUnicode_AsUTF8(text) : "(no Python exception)";
+    char* message = malloc(strlen(call) + strlen(detail ? detail : "") + strlen(advice) + 64);
+    if (message != NULL) {
+        if (interrupted)
+            sprintf(message, "%s interrupted (KeyboardInterrupt)", call);
+        else
+            sprintf(message, "%s failed: %s%s", call, detail ? detail : "", advice);
+        log_message(inst, fmi2Error, "logStatusError", message);
+        free(message);
+    }
+    Py_XDECREF(text);
+    Py_XDECREF(type);
+    Py_XDECREF(value);
+    Py_XDECREF(traceback);
+    PyErr_Clear();
+    if (interrupted && !we_own_python) PyErr_SetInterrupt();
+    return fmi2Error;
+}
+
+/* ---- the interpreter's lifetime ------------------------------------------------------------- */
+
+static void finalize_python(void)
+{
+    if (!we_own_python || python_finalized) return;
+    python_finalized = 1;
+    PyGILState_Ensure();
+    Py_FinalizeEx();
+}
+
+/* Keeps finalize_python the last exit handler registered, so it runs before the exit-time
+ * destructors of every extension module loaded so far. Called with the GIL held. */
+static void keep_finalizer_last(void)
+{
+    if (!we_own_python) return;
+    Py_ssize_t loaded = PyDict_Size(PyImport_GetModuleDict());
+    if (loaded != modules_at_last_registration) {
+        modules_at_last_registration = loaded;
+        atexit(finalize_python);
+    }
+}
+
+static int start_python(const char* executable, char* error, size_t error_size)
+{
+    PyConfig config;
+    PyConfig_InitPythonConfig(&config);
+    config.install_signal_handlers = 0;  /* the host owns SIGINT and the other signals */
+    config.parse_argv = 0;
+    /* The executable the FMU was built with: Python derives its prefix (the standard library) and,
+     * for a virtual environment, its site-packages from this path. */
+    PyStatus status = PyConfig_SetBytesString(&config, &config.program_name, executable);
+    if (!PyStatus_Exception(status)) status = Py_InitializeFromConfig(&config);
+    PyConfig_Clear(&config);
+    if (PyStatus_Exception(status)) {
+        snprintf(error, error_size, "cannot start CPython %s from %s: %s", PY_VERSION, executable,
+                 status.err_msg ? status.err_msg : "unknown error");
+        return 0;
+    }
+    we_own_python = 1;
+    PyEval_SaveThread();
+    return 1;
+}
+
+/* ---- instances ------------------------------------------------------------------------------- */
+
+static int create_slave(Instance* inst)
+{
+    PyObject* args = PyTuple_New(0);
+    PyObject* kwargs = Py_BuildValue("{ss,ss,si}", "instance_name", inst->name, "resources", inst->resources,
+                                     "visible", 0);
+    PyObject* slave = (args && kwargs) ? PyObject_Call(inst->slave_class, args, kwargs) : NULL;
+    Py_XDECREF(args);
+    Py_XDECREF(kwargs);
+    if (slave == NULL) return 0;
+    PyObject* queue = PyObject_CallMethod(slave, "_get_log_queue", NULL);
+    if (queue == NULL) {
+        Py_DECREF(slave);
+        return 0;
+    }
+    Py_XDECREF(inst->slave);
+    Py_XDECREF(inst->log_queue);
+    inst->slave = slave;
+    inst->log_queue = queue;
+    inst->last_successful_time = 0.0;
+    inst->wants_to_terminate = 0;
+    return 1;
+}
+
+/* The FMU's class: the subclass of pythonfmu's Fmi2Slave with the longest MRO in the module named
+ * by resources/slavemodule.txt (the facade, not the frame it derives from). New reference. */
+static PyObject* find_slave_class(const char* resources)
+{
+    char path[4096];
+    snprintf(path, sizeof path, "%s/slavemodule.txt", resources);
+    FILE* file = fopen(path, "r");
+    char module_name[512] = "";
+    if (file == NULL || fgets(module_name, sizeof module_name, file) == NULL) {
+        if (file) fclose(file);
+        PyErr_Format(PyExc_FileNotFoundError, "cannot read %s", path);
+        return NULL;
+    }
+    fclose(file);
+    module_name[strcspn(module_name, "\r\n ")] = '\0';
+
+    PyObject* sys_path = PySys_GetObject("path");  /* borrowed */
+    PyObject* folder = PyUnicode_FromString(resources);
+    if (sys_path == NULL || folder == NULL) {
+        Py_XDECREF(folder);
+        return NULL;
+    }
+    int present = PySequence_Contains(sys_path, folder);
+    if (present == 0) PyList_Insert(sys_path, 0, folder);
+    Py_DECREF(folder);
+    if (present < 0) return NULL;
+
+    PyObject* module = PyImport_ImportModule(module_name);
+    PyObject* base_module = module ? PyImport_ImportModule("pythonfmu.fmi2slave") : NULL;
+    PyObject* base = base_module ? PyObject_GetAttrString(base_module, "Fmi2Slave") : NULL;
+    PyObject* found = NULL;
+    Py_ssize_t deepest = 0;
+    if (base != NULL) {
+        PyObject* namespace = PyModule_GetDict(module);  /* borrowed */
+        PyObject *key, *value;
+        Py_ssize_t pos = 0;
+        while (PyDict_Next(namespace, &pos, &key, &value)) {
+            if (!PyType_Check(value) || value == base || PyObject_IsSubclass(value, base) != 1) continue;
+            Py_ssize_t depth = PyTuple_Size(((PyTypeObject*)value)->tp_mro);
+            if (depth > deepest) {
+                deepest = depth;
+                found = value;
+            }
+        }
+        if (found == NULL)
+            PyErr_Format(PyExc_LookupError, "module %s defines no pythonfmu Fmi2Slave subclass", module_name);
+        Py_XINCREF(found);
+    }
+    Py_XDECREF(module);
+    Py_XDECREF(base_module);
+    Py_XDECREF(base);
+    return found;
+}
+
+static void free_instance_memory(Instance* inst)
+{
+    for (size_t i = 0; i < inst->n_categories; i++) free(inst->categories[i]);
+    free(inst->categories);
+    free(inst->name);
+    free(inst->resources);
+    free(inst);
+}
+
+/* "file:///a/b%20c/resources" -> "/a/b c/resources" */
+static char* resource_path(const char* uri)
+{
+    const char* p = uri ? uri : "";
+    if (strncmp(p, "file://", 7) == 0) p += 7;
+    else if (strncmp(p, "file:", 5) == 0) p += 5;
+    if (strncmp(p, "localhost/", 10) == 0) p += 9;
+    char* path = malloc(strlen(p) + 1);
+    if (path == NULL) return NULL;
+    char* out = path;
+    for (; *p; p++) {
+        if (p[0] == '%' && p[1] && p[2]) {
+            char hex[3] = {p[1], p[2], 0};
+            *out++ = (char)strtol(hex, NULL, 16);
+            p += 2;
+        } else {
+            *out++ = *p;
+        }
+    }
+    *out = '\0';
+    size_t n = strlen(path);
+    while (n > 1 && path[n - 1] == '/') path[--n] = '\0';
+    return path;
+}
+
+static fmi2Component instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                                 fmi2String fmuResourceLocation, const fmi2CallbackFunctions* functions,
+                                 fmi2Boolean visible, fmi2Boolean loggingOn)
+{
+    (void)fmuGUID;
+    (void)visible;
+    if (functions == NULL) return NULL;
+    Instance* inst = calloc(1, sizeof(Instance));
+    if (inst == NULL) return NULL;
+    inst->name = copy_text(instanceName);
+    inst->resources = resource_path(fmuResourceLocation);
+    inst->callbacks = *functions;
+    inst->logging_on = loggingOn == fmi2True;
+    if (inst->name == NULL || inst->resources == NULL) {
+        free_instance_memory(inst);
+        return NULL;
+    }
+    if (python_finalized) {
+        log_message(inst, fmi2Error, "logStatusError", "fmi2Instantiate after the process began to exit");
+        free_instance_memory(inst);
+        return NULL;
+    }
+    if (fmuType != fmi2CoSimulation) {
+        log_message(inst, fmi2Error, "logStatusError", "this FMU supports co-simulation only");
+        free_instance_memory(inst);
+        return NULL;
+    }
+    PyGILState_STATE gil = PyGILState_Ensure();
+    inst->slave_class = find_slave_class(inst->resources);
+    int ok = inst->slave_class != NULL && create_slave(inst);
+    if (!ok) {
+        char advice[1024];
+        PyObject* executable = PySys_GetObject("executable");  /* borrowed */
+        snprintf(advice, sizeof advice,
+                 "The FMU runs in CPython %s at %s: install the FMU's requirements "
+                 "(resources/requirements.txt) there, or set F16SIM_PYTHON to a python executable "
+                 "that has them.", PY_VERSION,
+                 (executable && PyUnicode_Check(executable)) ? PyUnicode_AsUTF8(executable) : "?");
+        fail(inst, "fmi2Instantiate", advice);
+        flush_log(inst);
+        Py_XDECREF(inst->slave_class);
+        Py_XDECREF(inst->slave);
+        Py_XDECREF(inst->log_queue);
+        PyGILState_Release(gil);
+        free_instance_memory(inst);
+        return NULL;
+    }
+    flush_log(inst);
+    keep_finalizer_last();
+    PyGILState_Release(gil);
+    return inst;
+}
+
+static void free_instance(fmi2Component c)
+{
+    Instance* inst = (Instance*)c;
+    if (!python_finalized) {
+        PyGILState_STATE gil = PyGILState_Ensure();
+        Py_XDECREF(inst->strings);
+        Py_XDECREF(inst->log_queue);
+        Py_XDECREF(inst->slave);
+        Py_XDECREF(inst->slave_class);
+        PyGILState_Release(gil);
+    }
+    free_instance_memory(inst);
+}
+
+/* ---- calls ----------------------------------------------------------------------------------- */
+
+/* Every function below: GIL held between BEGIN and END; a Python failure answers fmi2Error. */
+#define BEGIN                                                                                      \
+    Instance* inst = (Instance*)c;                                                                 \
+    if (python_finalized) return fmi2Error;                                                        \
+    PyGILState_STATE gil = PyGILState_Ensure();                                                    \
+    fmi2Status status = fmi2OK;
+#define END                                                                                        \
+    flush_log(inst);                                                                               \
+    keep_finalizer_last();                                                                         \
+    PyGILState_Release(gil);                                                                       \
+    return status;
+
+/* Calls a method that returns nothing of interest. */
+static fmi2Status call_method(Instance* inst, const char* call, PyObject* result)
+{
+    if (result == NULL) return fail(inst, call, "");
+    Py_DECREF(result);
+    return fmi2OK;
+}
+
+static fmi2Status set_debug_logging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[])
+{
+    Instance* inst = (Instance*)c;
+    for (size_t i = 0; i < inst->n_categories; i++) free(inst->categories[i]);
+    free(inst->categories);
+    inst->categories = NULL;
+    inst->n_categories = 0;
+    inst->logging_on = on == fmi2True;
+    if (n > 0 && cat != NULL) {
+        inst->categories = calloc(n, sizeof(char*));
+        if (inst->categories == NULL) return fmi2Error;
+        for (size_t i = 0; i < n; i++) inst->categories[i] = copy_text(cat[i]);
+        inst->n_categories = n;
+    }
+    return fmi2OK;
+}
+
+static fmi2Status setup_experiment(fmi2Component c, fmi2Boolean tol_defined, fmi2Real tol, fmi2Real t0,
+                                   fmi2Boolean stop_defined, fmi2Real stop)
+{
+    BEGIN
+    PyObject* py_stop = stop_defined ? PyFloat_FromDouble(stop) : Py_NewRef(Py_None);
+    PyObject* py_tol = tol_defined ? PyFloat_FromDouble(tol) : Py_NewRef(Py_None);
+    status = call_method(inst, "fmi2SetupExperiment",
+                         PyObject_CallMethod(inst->slave, "setup_experiment", "(dOO)", t0, py_stop, py_tol));
+    Py_XDECREF(py_stop);
+    Py_XDECREF(py_tol);
+    inst->last_successful_time = t0;
+    END
+}
+
+static fmi2Status enter_initialization_mode(fmi2Component c)
+{
+    BEGIN
+    status = call_method(inst, "fmi2EnterInitializationMode",
+                         PyObject_CallMethod(inst->slave, "enter_initialization_mode", NULL));
+    END
+}
+
+static fmi2Status exit_initialization_mode(fmi2Component c)
+{
+    BEGIN
+    PyObject* result = PyObject_CallMethod(inst->slave, "exit_initialization_mode", NULL);
+    if (result == NULL)
+        status = fail(inst, "fmi2ExitInitializationMode", "");
+    else if (result == Py_False)  /* the FMU refused its parameters; it has logged why */
+        status = fmi2Error;
+    Py_XDECREF(result);
+    END
+}
+
+static fmi2Status terminate(fmi2Component c)
+{
+    BEGIN
+    status = call_method(inst, "fmi2Terminate", PyObject_CallMethod(inst->slave, "terminate", NULL));
+    END
+}
+
+static fmi2Status reset(fmi2Component c)
+{
+    BEGIN
+    if (!create_slave(inst)) status = fail(inst, "fmi2Reset", "");
+    END
+}
+
+static fmi2Status do_step(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no_prior_state)
+{
+    (void)no_prior_state;
+    BEGIN
+    PyObject* result = PyObject_CallMethod(inst->slave, "do_step", "(dd)", t, h);
+    if (result == NULL) {
+        status = fail(inst, "fmi2DoStep", "");
+    } else if (PyObject_IsTrue(result) == 1) {
+        inst->last_successful_time = t + h;
+    } else {
+        inst->wants_to_terminate = 1;
+        status = fmi2Discard;
+    }
+    Py_XDECREF(result);
+    END
+}
+
+static PyObject* reference_list(const fmi2ValueReference vr[], size_t n)
+{
+    PyObject* list = PyList_New((Py_ssize_t)n);
+    for (size_t i = 0; list != NULL && i < n; i++) {
+        PyObject* item = PyLong_FromUnsignedLong(vr[i]);
+        if (item == NULL) {
+            Py_CLEAR(list);
+            break;
+        }
+        PyList_SET_ITEM(list, (Py_ssize_t)i, item);
+    }
+    return list;
+}
+
+/* Calls getter(vrs) and returns its answer as a sequence of exactly n items (new reference). */
+static PyObject* get_values(Instance* inst, const char* getter, const fmi2ValueReference vr[], size_t n)
+{
+    PyObject* refs = reference_list(vr, n);
+    PyObject* answer = refs ? PyObject_CallMethod(inst->slave, getter, "(O)", refs) : NULL;
+    Py_XDECREF(refs);
+    PyObject* values = answer ? PySequence_Fast(answer, "a getter must return a sequence") : NULL;
+    Py_XDECREF(answer);
+    if (values != NULL && PySequence_Fast_GET_SIZE(values) != (Py_ssize_t)n) {
+        PyErr_Format(PyExc_ValueError, "%s returned %zd values for %zu references", getter,
+                     PySequence_Fast_GET_SIZE(values), n);
+        Py_CLEAR(values);
+    }
+    return values;
+}
+
+#define DEFINE_GETTER(function, type, getter, convert)                                             \
+    static fmi2Status function(fmi2Component c, const fmi2ValueReference vr[], size_t n, type v[]) \
+    {                                                                                              \
+        BEGIN                                                                                      \
+        PyObject* values = get_values(inst, getter, vr, n);                                        \
+        for (size_t i = 0; values != NULL && i < n; i++) {                                         \
+            PyObject* item = PySequence_Fast_GET_ITEM(values, (Py_ssize_t)i);                      \
+            v[i] = convert;                                                                        \
+        }                                                                                          \
+        if (values == NULL || PyErr_Occurred()) status = fail(inst, "fmi2Get " getter, "");        \
+        Py_XDECREF(values);                                                                        \
+        END                                                                                        \
+    }
+DEFINE_GETTER(get_real, fmi2Real, "get_real", PyFloat_AsDouble(item))
+DEFINE_GETTER(get_integer, fmi2Integer, "get_integer", (fmi2Integer)PyLong_AsLong(item))
+DEFINE_GETTER(get_boolean, fmi2Boolean, "get_boolean", PyObject_IsTrue(item) == 1 ? fmi2True : fmi2False)
+
+static fmi2Status get_string(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[])
+{
+    BEGIN
+    PyObject* values = get_values(inst, "get_string", vr, n);
+    PyObject* strings = values ? PyList_New((Py_ssize_t)n) : NULL;
+    for (size_t i = 0; strings != NULL && i < n; i++) {
+        PyObject* text = PySequence_Fast_GET_ITEM(values, (Py_ssize_t)i);
+        PyObject* bytes = PyUnicode_Check(text) ? PyUnicode_AsUTF8String(text) : NULL;
+        if (bytes == NULL) {
+            if (!PyErr_Occurred()) PyErr_SetString(PyExc_TypeError, "get_string returned a non-string");
+            Py_CLEAR(strings);
+            break;
+        }
+        PyList_SET_ITEM(strings, (Py_ssize_t)i, bytes);
+        v[i] = PyBytes_AsString(bytes);
+    }
+    if (strings == NULL) {
+        status = fail(inst, "fmi2GetString", "");
+    } else {  /* the answer stays valid until the next fmi2GetString of this instance */
+        Py_XDECREF(inst->strings);
+        inst->strings = strings;
+    }
+    Py_XDECREF(values);
+    END
+}
+
+#define DEFINE_SETTER(function, type, setter, convert)                                             \
+    static fmi2Status function(fmi2Component c, const fmi2ValueReference vr[], size_t n,           \
+                               const type v[])                                                     \
+    {                                                                                              \
+        BEGIN                                                                                      \
+        PyObject* refs = reference_list(vr, n);                                                    \
+        PyObject* values = PyList_New((Py_ssize_t)n);                                              \
+        for (size_t i = 0; values != NULL && i < n; i++) {                                         \
+            PyObject* item = convert;                                                              \
+            if (item == NULL) {                                                                    \
+                Py_CLEAR(values);                                                                  \
+                break;                                                                             \
+            }                                                                                      \
+            PyList_SET_ITEM(values, (Py_ssize_t)i, item);                                          \
+        }                                                                                          \
+        PyObject* result = (refs && values)                                                        \
+            ? PyObject_CallMethod(inst->slave, setter, "(OO)", refs, values) : NULL;               \
+        status = call_method(inst, "fmi2Set " setter, result);                                     \
+        Py_XDECREF(refs);                                                                          \
+        Py_XDECREF(values);                                                                        \
+        END                                                                                        \
+    }
+DEFINE_SETTER(set_real, fmi2Real, "set_real", PyFloat_FromDouble(v[i]))
+DEFINE_SETTER(set_integer, fmi2Integer, "set_integer", PyLong_FromLong(v[i]))
+DEFINE_SETTER(set_boolean, fmi2Boolean, "set_boolean", PyBool_FromLong(v[i]))
+DEFINE_SETTER(set_string, fmi2String, "set_string", PyUnicode_FromString(v[i] ? v[i] : ""))
+
+/* ---- FMU state: a Python object owned by the host's fmi2FMUstate handle ---------------------- */
+
+static fmi2Status get_fmu_state(fmi2Component c, fmi2FMUstate* s)
+{
+    BEGIN
+    PyObject* state = PyObject_CallMethod(inst->slave, "_get_fmu_state", NULL);
+    if (state == NULL) {
+        status = fail(inst, "fmi2GetFMUstate", "");
+    } else {
+        Py_XDECREF((PyObject*)*s);  /* a state handed in is overwritten (FMI 2.0, 2.1.8) */
+        *s = (fmi2FMUstate)state;
+    }
+    END
+}
+
+static fmi2Status set_fmu_state(fmi2Component c, fmi2FMUstate s)
+{
+    BEGIN
+    if (s == NULL) {
+        log_message(inst, fmi2Error, "logStatusError", "fmi2SetFMUstate: the state is NULL");
+        status = fmi2Error;
+    } else {
+        status = call_method(inst, "fmi2SetFMUstate",
+                             PyObject_CallMethod(inst->slave, "_set_fmu_state", "(O)", (PyObject*)s));
+    }
+    END
+}
+
+static fmi2Status free_fmu_state(fmi2Component c, fmi2FMUstate* s)
+{
+    BEGIN
+    if (s != NULL) {
+        Py_XDECREF((PyObject*)*s);
+        *s = NULL;
+    }
+    END
+}
+
+static PyObject* state_bytes(Instance* inst, fmi2FMUstate s)
+{
+    PyObject* bytes = PyObject_CallMethod(inst->slave_class, "_fmu_state_to_bytes", "(O)",
+                                          s ? (PyObject*)s : Py_None);
+    if (bytes != NULL && !PyBytes_Check(bytes)) {
+        PyErr_SetString(PyExc_TypeError, "_fmu_state_to_bytes must return bytes");
+        Py_CLEAR(bytes);
+    }
+    return bytes;
+}
+
+static fmi2Status serialized_fmu_state_size(fmi2Component c, fmi2FMUstate s, size_t* size)
+{
+    BEGIN
+    PyObject* bytes = state_bytes(inst, s);
+    if (bytes == NULL)
+        status = fail(inst, "fmi2SerializedFMUstateSize", "");
+    else
+        *size = (size_t)PyBytes_Size(bytes);
+    Py_XDECREF(bytes);
+    END
+}
+
+static fmi2Status serialize_fmu_state(fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t size)
+{
+    BEGIN
+    PyObject* bytes = state_bytes(inst, s);
+    if (bytes == NULL) {
+        status = fail(inst, "fmi2SerializeFMUstate", "");
+    } else if ((size_t)PyBytes_Size(bytes) > size) {
+        log_message(inst, fmi2Error, "logStatusError",
+                    "fmi2SerializeFMUstate: the buffer is smaller than fmi2SerializedFMUstateSize said");
+        status = fmi2Error;
+    } else {
+        memcpy(b, PyBytes_AsString(bytes), (size_t)PyBytes_Size(bytes));
+    }
+    Py_XDECREF(bytes);
+    END
+}
+
+static fmi2Status deserialize_fmu_state(fmi2Component c, const fmi2Byte b[], size_t size, fmi2FMUstate* s)
+{
+    BEGIN
+    PyObject* bytes = PyBytes_FromStringAndSize(b, (Py_ssize_t)size);
+    PyObject* state = bytes ? PyObject_CallMethod(inst->slave_class, "_fmu_state_from_bytes", "(O)", bytes) : NULL;
+    Py_XDECREF(bytes);
+    if (state == NULL) {
+        status = fail(inst, "fmi2DeSerializeFMUstate", "");
+    } else {
+        Py_XDECREF((PyObject*)*s);
+        *s = (fmi2FMUstate)state;
+    }
+    END
+}
+
+/* ---- what these FMUs do not provide ---------------------------------------------------------- */
+
+static fmi2Status not_provided(fmi2Component c, const char* what)
+{
+    log_message((Instance*)c, fmi2Error, "logStatusError", what);
+    return fmi2Error;
+}
+
+static fmi2Status get_directional_derivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
+                                             const fmi2ValueReference z[], size_t nz, const fmi2Real du[],
+                                             fmi2Real dz[])
+{
+    (void)u; (void)nu; (void)z; (void)nz; (void)du; (void)dz;
+    return not_provided(c, "fmi2GetDirectionalDerivative: not provided (providesDirectionalDerivative=false)");
+}
+
+static fmi2Status set_real_input_derivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                                             const fmi2Integer order[], const fmi2Real v[])
+{
+    (void)vr; (void)n; (void)order; (void)v;
+    return not_provided(c, "fmi2SetRealInputDerivatives: not provided (canInterpolateInputs=false)");
+}
+
+static fmi2Status get_real_output_derivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                                              const fmi2Integer order[], fmi2Real v[])
+{
+    (void)vr; (void)n; (void)order; (void)v;
+    return not_provided(c, "fmi2GetRealOutputDerivatives: not provided (maxOutputDerivativeOrder=0)");
+}
+
+static fmi2Status cancel_step(fmi2Component c)
+{
+    return not_provided(c, "fmi2CancelStep: steps are synchronous (canRunAsynchronuously=false)");
+}
+
+static fmi2Status get_status(fmi2Component c, const fmi2StatusKind k, fmi2Status* v)
+{
+    (void)k; (void)v;
+    return not_provided(c, "fmi2GetStatus: steps are synchronous, there is no pending status");
+}
+
+static fmi2Status get_real_status(fmi2Component c, const fmi2StatusKind k, fmi2Real* v)
+{
+    if (k != fmi2LastSuccessfulTime) return fmi2Discard;
+    *v = ((Instance*)c)->last_successful_time;
+    return fmi2OK;
+}
+
+static fmi2Status get_integer_status(fmi2Component c, const fmi2StatusKind k, fmi2Integer* v)
+{
+    (void)c; (void)k; (void)v;
+    return fmi2Discard;
+}
+
+static fmi2Status get_boolean_status(fmi2Component c, const fmi2StatusKind k, fmi2Boolean* v)
+{
+    if (k != fmi2Terminated) return fmi2Discard;
+    *v = ((Instance*)c)->wants_to_terminate ? fmi2True : fmi2False;
+    return fmi2OK;
+}
+
+static fmi2Status get_string_status(fmi2Component c, const fmi2StatusKind k, fmi2String* v)
+{
+    (void)c; (void)k; (void)v;
+    return fmi2Discard;
+}
+
+static const F16simBridge table = {
+    .abi = F16SIM_BRIDGE_ABI,
+    .fmi2Instantiate = instantiate,
+    .fmi2FreeInstance = free_instance,
+    .fmi2SetDebugLogging = set_debug_logging,
+    .fmi2SetupExperiment = setup_experiment,
+    .fmi2EnterInitializationMode = enter_initialization_mode,
+    .fmi2ExitInitializationMode = exit_initialization_mode,
+    .fmi2Terminate = terminate,
+    .fmi2Reset = reset,
+    .fmi2GetReal = get_real,
+    .fmi2GetInteger = get_integer,
+    .fmi2GetBoolean = get_boolean,
+    .fmi2GetString = get_string,
+    .fmi2SetReal = set_real,
+    .fmi2SetInteger = set_integer,
+    .fmi2SetBoolean = set_boolean,
+    .fmi2SetString = set_string,
+    .fmi2GetFMUstate = get_fmu_state,
+    .fmi2SetFMUstate = set_fmu_state,
+    .fmi2FreeFMUstate = free_fmu_state,
+    .fmi2SerializedFMUstateSize = serialized_fmu_state_size,
+    .fmi2SerializeFMUstate = serialize_fmu_state,
+    .fmi2DeSerializeFMUstate = deserialize_fmu_state,
+    .fmi2GetDirectionalDerivative = get_directional_derivative,
+    .fmi2SetRealInputDerivatives = set_real_input_derivatives,
+    .fmi2GetRealOutputDerivatives = get_real_output_derivatives,
+    .fmi2DoStep = do_step,
+    .fmi2CancelStep = cancel_step,
+    .fmi2GetStatus = get_status,
+    .fmi2GetRealStatus = get_real_status,
+    .fmi2GetIntegerStatus = get_integer_status,
+    .fmi2GetBooleanStatus = get_boolean_status,
+    .fmi2GetStringStatus = get_string_status,
+};
+
+EXPORT const F16simBridge* f16sim_bridge_open(const char* python_executable, char* error, size_t error_size)
+{
+    if (!Py_IsInitialized() && !start_python(python_executable, error, error_size)) return NULL;
+    return &table;
+}

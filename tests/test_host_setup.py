@@ -1,0 +1,188 @@
+"""What a host needs to load the suite's FMUs, and what it is told when something is missing.
+
+- A C host needs nothing set up: the FMU's loader starts the Python it was built with
+  (resources/f16sim_python.txt); F16SIM_PYTHON names another; a missing one is named in the log.
+- Refused parameters fail fmi2ExitInitializationMode with fmi2Error and the logged reason, in
+  every host, not only at the first step.
+- Without a C compiler the build falls back to pythonfmu's library, says so, and still flies.
+"""
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+from fmu_harness import FmuInstance, built_fmu
+from test_clean_exit import FMUCHECK, needs_fmucheck, run_fmucheck
+
+from f16sim.fmus import build
+from f16sim.fmus.build import FMU_FOLDERS
+from f16sim.fmus.export import PYTHON_CONFIG
+from f16sim.orchestrator.fmu_instance import FmuError
+
+# One parameter per FMU that the core refuses, and what its message must say.
+REFUSED = {
+    "Actuators": ("elevator_wn", -1.0, "elevator_wn = -1 is outside the allowed range"),
+    "Environment": ("wingspan", -9.5, "wingspan"),
+    "Airframe": ("mass", -1.0, "mass"),
+    "Sensors": ("accel_wn", -1.0, "accel_wn"),
+    "Controller": ("pitch_rate_gain", float("nan"), "pitch_rate_gain"),
+}
+
+
+def rewritten_fmu(fmu: Path, out: Path, edit) -> Path:
+    """A copy of `fmu` with edit(filename, bytes) -> bytes applied to every member."""
+    with zipfile.ZipFile(fmu) as source, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as target:
+        for info in source.infolist():
+            target.writestr(info, edit(info.filename, source.read(info.filename)))
+    return out
+
+
+@pytest.mark.parametrize("name", list(FMU_FOLDERS))
+def test_a_refused_parameter_fails_exit_initialization_mode_with_fmi2error(name, tmp_path):
+    parameter, value, expected = REFUSED[name]
+    md = read_model_description(str(built_fmu(name)))
+    if parameter not in {v.name for v in md.modelVariables}:
+        pytest.fail(f"{name} has no parameter {parameter}: update REFUSED")
+    with FmuInstance(built_fmu(name)) as instance:
+        instance._call(instance.slave.setupExperiment, startTime=0.0)
+        instance._call(instance.slave.enterInitializationMode)
+        instance.set({parameter: value})
+        with pytest.raises(FmuError) as failure:
+            instance._call(instance.slave.exitInitializationMode)
+        # fmpy raised for the status itself (FMICallException, status 3 = fmi2Error), not only
+        # because the FMU logged an error: the host learns at initialisation.
+        assert failure.value.__cause__ is not None and "status 3 (error)" in str(failure.value.__cause__)
+        assert expected in str(failure.value)
+
+
+def test_the_compliance_checker_is_told_at_initialisation_and_exits_normally(tmp_path):
+    """fmuCheck sets the Airframe's input density = -0.1 kg/m3 (its input file) before
+    initialising: fmi2ExitInitializationMode fails, the checker shows the FMU's message and leaves
+    without a signal. (Parameters cannot be set from fmuCheck; tests/test_c_host.py sets one.)"""
+    needs_fmucheck()
+    inputs = tmp_path / "inputs.csv"
+    inputs.write_text("time,density\n0,-0.1\n1,-0.1\n")
+    workdir = tmp_path / "check"
+    workdir.mkdir()
+    done = subprocess.run([str(FMUCHECK), "-k", "cs", "-h", "1e-3", "-s", "0.01", "-l", "3", "-t", str(workdir),
+                           "-i", str(inputs), "-o", str(workdir / "out.csv"), str(built_fmu("Airframe"))],
+                          capture_output=True, text=True, env={}, timeout=120)
+    log = done.stdout + done.stderr
+    assert done.returncode > 0, f"expected a failure, got exit {done.returncode}:\n{log[-3000:]}"
+    assert "density = -0.1 is outside the allowed range [0, inf) kg/m3 (in initialisation)" in log, log[-3000:]
+    assert "Initialized FMU" not in log  # refused at initialisation, not at the first step
+
+
+def _with_python_config(fmu: Path, out: Path, text: str) -> Path:
+    return rewritten_fmu(fmu, out, lambda f, d: text.encode() if f == f"resources/{PYTHON_CONFIG}" else d)
+
+
+def test_a_missing_python_is_named_in_the_hosts_log_with_the_fix(tmp_path):
+    needs_fmucheck()
+    missing = ("version = 3.11\nexecutable = /nonexistent/bin/python3.11\n"
+               "library = /nonexistent/lib/libpython3.11.so.1.0\n")
+    fmu = _with_python_config(built_fmu("Controller"), tmp_path / "Controller.fmu", missing)
+    done = run_fmucheck(fmu, tmp_path / "check")
+    log = done.stdout + done.stderr
+    assert done.returncode > 0, log[-2000:]  # failed, but no signal
+    assert "/nonexistent/bin/python3.11 (CPython 3.11) that this FMU was built with does not exist" in log, log
+    assert "set F16SIM_PYTHON to the path of another CPython 3.11 executable" in log, log
+
+    # The one documented way to use another Python: F16SIM_PYTHON names its executable.
+    done = run_fmucheck(fmu, tmp_path / "again", {"F16SIM_PYTHON": sys.executable})
+    assert done.returncode == 0 and "0 Error(s)" in done.stderr, done.stdout[-2000:] + done.stderr[-2000:]
+
+
+def test_a_python_host_of_another_version_is_refused_with_a_sentence(tmp_path):
+    """fmpy here runs this CPython; an FMU recorded as built for another minor version must not
+    load its bridge into it (its C API differs), and says why."""
+    if build.export_library().kind != "f16sim":
+        pytest.skip("FMUs built with pythonfmu's library")
+    other = f"3.{sys.version_info.minor + 1}"
+    config = f"version = {other}\nexecutable = {sys.executable}\nlibrary = /unused\n"
+    fmu = _with_python_config(built_fmu("Controller"), tmp_path / "Controller.fmu", config)
+    with pytest.raises(FmuError, match=rf"built for CPython {re.escape(other)}, but the host process "
+                                       rf"runs CPython {sys.version_info.major}\.{sys.version_info.minor}"):
+        FmuInstance(fmu)
+
+
+def test_an_fmu_carries_only_binaries_that_have_the_fixes(tmp_path):
+    with zipfile.ZipFile(built_fmu("Sensors")) as z:
+        binaries = sorted(n for n in z.namelist() if n.startswith("binaries/"))
+        config = z.read(f"resources/{PYTHON_CONFIG}").decode() if build.export_library().kind == "f16sim" else ""
+    if build.export_library().kind == "f16sim":
+        assert binaries == ["binaries/linux64/Sensors.so", "binaries/linux64/f16sim_bridge.so"]
+        assert f"executable = {sys.executable}\n" in config
+    fallback = build.build_fmu("Sensors", tmp_path, library=build.export_library("pythonfmu"))
+    with zipfile.ZipFile(fallback.path) as z:
+        assert sorted(n for n in z.namelist() if n.startswith("binaries/")) == ["binaries/linux64/Sensors.so"]
+    assert "pythonfmu 0.7.0" in fallback.export_library
+
+
+def test_without_a_compiler_the_build_falls_back_says_so_and_the_fmus_fly(tmp_path):
+    """PATH without any compiler: `build-fmus` takes pythonfmu's library and says which and why;
+    the master then flies the FMUs through fmpy as usual."""
+    bare_path = tmp_path / "bin"
+    bare_path.mkdir()
+    env = {k: v for k, v in os.environ.items() if k not in ("CC", "F16SIM_EXPORT_LIBRARY")}
+    env["PATH"] = str(bare_path)
+    env["TMPDIR"] = str(tmp_path)  # no compiled library cached from an earlier build either
+    done = subprocess.run([sys.executable, "-m", "f16sim.fmus.build", "--out", str(tmp_path / "fmus")],
+                          capture_output=True, text=True, env=env, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    lines = done.stdout.splitlines()
+    assert len(lines) == len(FMU_FOLDERS)
+    assert all("pythonfmu 0.7.0 export library" in line and "no C compiler" in line for line in lines), done.stdout
+
+    from f16sim.orchestrator.master import simulate
+    from f16sim.orchestrator.scenario import load
+
+    sc = load("elevator-doublet")
+    paths = {m: tmp_path / "fmus" / f"{m}.fmu" for m in set(sc.system.components.values())}
+    result = simulate(sc.system, paths, duration=0.5, step=sc.step, commands=sc.commands,
+                      parameters=sc.parameters, mode="fmi")
+    assert result.stop_reason == "completed", result.stop_reason
+    assert len(result.time) > 1 and not result.failed
+
+
+def test_the_build_names_its_library_choice_errors_in_one_line(tmp_path):
+    done = subprocess.run([sys.executable, "-m", "f16sim.fmus.build", "--out", str(tmp_path),
+                           "--export-library", "bogus"], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2 and "invalid choice: 'bogus'" in done.stderr
+    env = dict(os.environ, F16SIM_EXPORT_LIBRARY="bogus")
+    done = subprocess.run([sys.executable, "-m", "f16sim.fmus.build", "--out", str(tmp_path)],
+                          capture_output=True, text=True, env=env, timeout=60)
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.strip().splitlines() == [
+        "f16sim build-fmus: F16SIM_EXPORT_LIBRARY / --export-library = 'bogus': allowed are auto, f16sim, pythonfmu"]
+
+
+def test_the_extracted_fmu_loads_in_fmpy_without_the_suite_on_sys_path(tmp_path):
+    """The FMU is self-contained: fmpy's plain FMU2Slave (not the suite's wrapper) in a process
+    that never imports f16sim."""
+    folder = str(extract(str(built_fmu("Actuators")), str(tmp_path / "x")))
+    script = f"""
+import sys
+from fmpy import read_model_description
+from fmpy.fmi2 import FMU2Slave
+md = read_model_description({folder!r})
+s = FMU2Slave(guid=md.guid, unzipDirectory={folder!r}, modelIdentifier=md.coSimulation.modelIdentifier)
+s.instantiate(loggingOn=True); s.setupExperiment(startTime=0); s.enterInitializationMode(); s.exitInitializationMode()
+for k in range(10): s.doStep(k * 1e-3, 1e-3)
+s.terminate(); s.freeInstance()
+assert not any(m.split(".")[0] == "f16sim" for m in sys.modules), "the suite was imported"
+print("ok")
+"""
+    done = subprocess.run([sys.executable, "-I", "-c", script], capture_output=True, text=True, timeout=120,
+                          cwd=tmp_path)
+    assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr[-2000:]
+    assert FMU2Slave  # the same class the script used
+    shutil.rmtree(folder)
