@@ -35,11 +35,11 @@ def run_scenario(which: str | Path | scenarios.Scenario, out: Path | None = None
     recorded; result.stop_reason says why and when.
     """
     sc = which if isinstance(which, scenarios.Scenario) else scenarios.load(which)
-    fmu_paths, digests = {}, {}
+    fmu_paths, digests, libraries = {}, {}, {}
     if mode == "fmi":
         for model in sorted(set(sc.system.components.values())):
             built = build_fmu(model, build_dir)
-            fmu_paths[model], digests[model] = built.path, built.digest
+            fmu_paths[model], digests[model], libraries[model] = built.path, built.digest, built.export_library
     started = datetime.now(timezone.utc)
     result = simulate(sc.system, fmu_paths, duration=sc.duration, step=sc.step,
                       commands={c: p for c, p in sc.commands.items()}, parameters=sc.parameters,
@@ -55,7 +55,7 @@ def run_scenario(which: str | Path | scenarios.Scenario, out: Path | None = None
     info = {"scenario": sc.resolved(), "mode": mode, "started_utc": started.isoformat(),
             "seeds": {f"{c}.{k}": v for c, ps in sc.parameters.items() for k, v in ps.items()
                       if "seed" in k},
-            "fmu_source_digests": digests, "versions": _versions(),
+            "fmu_source_digests": digests, "fmu_export_libraries": libraries, "versions": _versions(),
             "machine": f"{platform.machine()} {platform.system()}, {platform.node()}"}
     write_run(folder, result, info)
     if plots:

@@ -6,7 +6,8 @@
  * What differs is the lifetime of Python and the meaning of failures:
  *
  * - Python is never finalised from a destructor. If the host already runs Python (fmpy,
- *   libcosimpy), the host owns it and the bridge never finalises it. If the bridge started it (a C
+ *   libcosimpy), the host owns it and the bridge never finalises it; a call after the owner
+ *   finalised it (a host freeing instances from its own exit handlers) touches no Python. If the bridge started it (a C
  *   host), an exit handler finalises it, registered again whenever the set of loaded modules grew:
  *   exit handlers run last-registered first, so Python is finalised while every extension module
  *   it loaded (scipy's, with C++ static destructors of their own) is still intact, the same order
@@ -32,7 +33,14 @@
 #define EXPORT __attribute__((visibility("default")))
 
 static int we_own_python = 0;     /* the bridge started the interpreter (a C host) */
-static int python_finalized = 0;  /* ... and it has been finalised at exit: Python is gone */
+static int python_finalized = 0;  /* ... and it has been finalised at exit */
+
+/* No Python call may be made any more: finalised by this bridge, or by whoever owns the
+ * interpreter (the Python host at its exit, another FMU's bridge), before the host freed us. */
+static int python_gone(void)
+{
+    return python_finalized || !Py_IsInitialized();
+}
 static Py_ssize_t modules_at_last_registration = 0;
 
 typedef struct {
@@ -313,7 +321,7 @@ static fmi2Component instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2
         free_instance_memory(inst);
         return NULL;
     }
-    if (python_finalized) {
+    if (python_gone()) {
         log_message(inst, fmi2Error, "logStatusError", "fmi2Instantiate after the process began to exit");
         free_instance_memory(inst);
         return NULL;
@@ -352,7 +360,7 @@ static fmi2Component instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2
 static void free_instance(fmi2Component c)
 {
     Instance* inst = (Instance*)c;
-    if (!python_finalized) {
+    if (!python_gone()) {
         PyGILState_STATE gil = PyGILState_Ensure();
         Py_XDECREF(inst->strings);
         Py_XDECREF(inst->log_queue);
@@ -368,7 +376,7 @@ static void free_instance(fmi2Component c)
 /* Every function below: GIL held between BEGIN and END; a Python failure answers fmi2Error. */
 #define BEGIN                                                                                      \
     Instance* inst = (Instance*)c;                                                                 \
-    if (python_finalized) return fmi2Error;                                                        \
+    if (python_gone()) return fmi2Error;                                                      \
     PyGILState_STATE gil = PyGILState_Ensure();                                                    \
     fmi2Status status = fmi2OK;
 #define END                                                                                        \
