@@ -28,25 +28,75 @@ S-119 semantics implemented (and the choices where the standard leaves one):
 The reference interpreter (`Model.evaluate`) and the generated code perform the same floating-point
 operations in the same order (interpolation: value = (1 - f) * low + f * high per dimension, n-ary
 plus/times folded left), which is why the compiled function is bit-identical to it.
+
+Untrusted files (docs/security.md). A DaveML file comes from anywhere (the Airframe FMU's
+`aero_model` is a String parameter any host can set), so reading one must never run code:
+
+- No text from a file ever becomes code. `compile` still generates Python source (straight-line code
+  is ~40x faster than the interpreter), but only from pieces the compiler makes itself: variable
+  names v0, v1, ... numbered by the compiler, index names (i_0, f_0, b, x), the fixed operator
+  templates below, and numbers it formats itself with repr(float). Tables are passed to the code as
+  objects (T0, BP1, U2 in its namespace), not as source. varIDs, names, descriptions and the file's
+  path appear nowhere in the source, not even in comments. Before it runs, the whole generated text
+  is parsed with `ast` and checked against an allowlist of node types, names, math functions and
+  constants (`_check_generated`), and it runs with no builtins but the five it uses: a generator
+  bug that let text through would be refused, not run.
+- The XML parser (the standard library's expat) never expands a declared entity or reads an
+  external one: a document whose DOCTYPE has an internal subset (where entities are declared, as
+  in "billion laughs" or external-entity attacks) is refused before the tree is built. The bundled
+  files' DOCTYPE names only the public DTD, which is not fetched. defusedxml is not needed for this
+  one rule and would be a dependency for nothing else.
+- Bounded work and memory: at most MAX_FILE_BYTES per file (regular files only); MathML nested at
+  most MAX_EXPRESSION_NESTING deep (the generated expression's nesting, which Python's compiler
+  limits); gridded tables of at most MAX_TABLE_DIMENSIONS; ungridded tables of at most
+  MAX_UNGRIDDED_DIMENSIONS and MAX_UNGRIDDED_POINTS (Delaunay triangulation grows fast with
+  both). Breakpoints must be finite. Within these bounds loading takes time and memory about
+  linear in the file's size (tests/test_fuzz_daveml.py states the measured bound).
+- Every failure while reading, compiling or evaluating is a DavemlError (a ModelError, so an FMU
+  refuses it with fmi2Error) whose one-line message names the file, the element and the problem;
+  text quoted from the file is escaped and shortened (`_quote`).
 """
 from __future__ import annotations
 
+import ast
 import graphlib
 import linecache
 import math
+import os
 import re
+import stat
 import xml.etree.ElementTree as ET
 from bisect import bisect_left, bisect_right
 from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
 from typing import Callable, Sequence
+from xml.parsers import expat
 
+from ..common.errors import ModelError
 from ..common.units import BASE_UNIT_EXPONENTS
 
+# Bounds on what one file may ask of the reader (module docstring, "Untrusted files").
+MAX_FILE_BYTES = 16 * 1024 * 1024  # the NASA F-16 aero model is 175 kB
+MAX_EXPRESSION_NESTING = 100  # generated-expression depth; Python's parser stops at 200 parentheses
+MAX_TABLE_DIMENSIONS = 10  # 2**10 corner terms per interpolated lookup
+MAX_UNGRIDDED_DIMENSIONS = 4
+MAX_UNGRIDDED_POINTS = 10_000
 
-class DavemlError(ValueError):
+
+class DavemlError(ModelError):
     """A DaveML file that cannot be read or evaluated; the message names file, element and problem."""
+
+
+def _quote(text, limit: int = 80) -> str:
+    """File text for a one-line message: repr (escapes newlines and quotes), shortened."""
+    quoted = repr(text)
+    return quoted if len(quoted) <= limit else quoted[:limit - 5] + "...'" + f" ({len(text)} chars)"
+
+
+def _printable(source: str) -> str:
+    """A file name as is, or escaped if it holds characters that would break a one-line message."""
+    return source if source.isprintable() else repr(source)
 
 
 @dataclass(frozen=True)
@@ -159,7 +209,7 @@ def to_si(units: str) -> tuple[float, str]:
             while position < len(part):
                 match = _SYMBOL.match(part, position)
                 if match is None:
-                    raise DavemlError(f"unknown unit string {units!r}: cannot read {part[position:]!r}"
+                    raise DavemlError(f"unknown unit string {_quote(units)}: cannot read {_quote(part[position:])}"
                                       f" (known symbols: {', '.join(sorted(_UNIT_SYMBOLS))}, nd, pct)")
                 power = sign * int(match.group(2) or 1)
                 factor, pi, dims = _UNIT_SYMBOLS[match.group(1)]
@@ -324,6 +374,20 @@ def _is_arithmetic(node) -> bool:
     return False  # a bare variable: may be an int input passed to the compiled function
 
 
+def _nesting(node) -> int:
+    """How deep the expression's generated code nests (an upper bound on its parentheses and on
+    the depth of its Python syntax tree; an n-ary operation or a piecewise chain nests once per
+    operand). Bounded by MAX_EXPRESSION_NESTING so that Python's compiler always accepts it."""
+    if isinstance(node, (_Const, _Var)):
+        return 0
+    if isinstance(node, _Piecewise):
+        parts = [p for piece in node.pieces for p in piece] + (
+            [] if node.otherwise is None else [node.otherwise])
+        return 1 + len(node.pieces) + max((_nesting(p) for p in parts), default=0)
+    inner = max(_nesting(a) for a in node.args)
+    return inner + (2 if node.op in _UNARY or node.op in _BINARY else 1 + len(node.args))
+
+
 def _expression_variables(node) -> set[str]:
     if isinstance(node, _Var):
         return {node.var_id}
@@ -449,8 +513,12 @@ class _UngriddedTable:
 
     def __call__(self, *x: float) -> float:
         if self._interpolate is None:
-            self._interpolate = self._build()
+            self.prepare()
         return self._interpolate(x)
+
+    def prepare(self) -> None:
+        """Triangulate (raises scipy's error for a degenerate point set)."""
+        self._interpolate = self._build()
 
     def _build(self):
         import numpy as np
@@ -509,6 +577,11 @@ def _local(tag) -> str:
     return tag.split("}")[-1] if isinstance(tag, str) else ""
 
 
+def _tag(name: str) -> str:
+    """An element name for a message (XML names hold no newline or quote), shortened."""
+    return name if len(name) <= 60 else name[:55] + "..."
+
+
 def _children(element, name: str | None = None):
     return [c for c in element if isinstance(c.tag, str)
             and (name is None or _local(c.tag) == name)]
@@ -540,23 +613,30 @@ class _Reader:
         try:
             return float(text)
         except (TypeError, ValueError):
-            raise self.error(element, f"{what} {text!r} is not a number") from None
+            raise self.error(element, f"{what} {_quote(text)} is not a number") from None
 
     def numbers(self, text: str | None, element: str) -> tuple[float, ...]:
         items = [t for t in re.split(r"[\s,]+", text or "") if t]
         return tuple(self.number(t, element, "value") for t in items)
 
     # -- MathML ------------------------------------------------------------------------------
-    def expression(self, element, where: str):
+    def expression(self, element, where: str, depth: int = 0):
+        """The expression tree of one MathML element; `depth` counts the enclosing elements, so
+        that a deeply nested file is refused before Python's own recursion limit is reached."""
+        if depth > MAX_EXPRESSION_NESTING:
+            raise self.error(where, f"MathML nested deeper than {MAX_EXPRESSION_NESTING} levels")
         tag = _local(element.tag)
         if tag == "cn":
-            text = "".join(element.itertext()).strip()
-            if element.get("type") == "e-notation":
-                parts = [p.strip() for p in element.itertext()]
-                text = f"{parts[0]}e{parts[-1]}"
-            elif element.get("type") == "rational":
-                parts = [p.strip() for p in element.itertext()]
-                return _Const(self.number(parts[0], where, "cn") / self.number(parts[-1], where, "cn"))
+            parts = [p.strip() for p in element.itertext()]
+            text = "".join(parts)
+            if element.get("type") in ("e-notation", "rational") and len(parts) >= 2:
+                first = self.number(parts[0], where, "cn")
+                second = self.number(parts[-1], where, "cn")
+                if element.get("type") == "e-notation":
+                    return _Const(self.number(f"{parts[0]}e{parts[-1]}", where, "cn"))
+                if second == 0.0:
+                    raise self.error(where, f"<cn type=\"rational\"> {_quote(text)}: zero denominator")
+                return _Const(first / second)
             return _Const(self.number(text, where, "cn"))
         if tag == "ci":
             return _Var((element.text or "").strip())
@@ -568,15 +648,23 @@ class _Reader:
                 parts = _children(piece)
                 if len(parts) != 2:
                     raise self.error(where, "<piece> needs a value and a condition")
-                pieces.append((self.expression(parts[0], where), self.expression(parts[1], where)))
+                pieces.append((self.expression(parts[0], where, depth + 1),
+                               self.expression(parts[1], where, depth + 1)))
             otherwise = _child(element, "otherwise")
-            other = None if otherwise is None else self.expression(_children(otherwise)[0], where)
+            other = None if otherwise is None else self.expression(
+                self.only_child(otherwise, where), where, depth + 1)
             return _Piecewise(tuple(pieces), other)
         if tag == "apply":
-            return self.application(element, where)
-        raise self.error(where, f"unsupported MathML element <{tag}>")
+            return self.application(element, where, depth)
+        raise self.error(where, f"unsupported MathML element <{_tag(tag)}>")
 
-    def application(self, element, where: str):
+    def only_child(self, element, where: str):
+        parts = _children(element)
+        if len(parts) != 1:
+            raise self.error(where, f"<{_tag(_local(element.tag))}> needs exactly one expression")
+        return parts[0]
+
+    def application(self, element, where: str, depth: int):
         parts = _children(element)
         if not parts:
             raise self.error(where, "empty <apply>")
@@ -585,18 +673,20 @@ class _Reader:
         if op == "csymbol":
             op = (head.text or "").strip()
             if op not in _CSYMBOLS:
-                raise self.error(where, f"unsupported csymbol {op!r} (supported: atan2)")
+                raise self.error(where, f"unsupported csymbol {_quote(op)} (supported: atan2)")
         if op in ("piecewise", "ci", "cn", *_CONSTANTS) and not rest:
-            return self.expression(head, where)  # <apply><piecewise>...</piecewise></apply>
+            return self.expression(head, where, depth + 1)  # <apply><piecewise>...</apply>
         qualifiers = {_local(q.tag): q for q in rest if _local(q.tag) in ("degree", "logbase")}
-        args = tuple(self.expression(a, where) for a in rest if _local(a.tag) not in qualifiers)
+        args = tuple(self.expression(a, where, depth + 1) for a in rest
+                     if _local(a.tag) not in qualifiers)
         if op in ("log", "root"):
             default = 10.0 if op == "log" else 2.0
             qualifier = qualifiers.get("logbase" if op == "log" else "degree")
-            extra = _Const(default) if qualifier is None else self.expression(_children(qualifier)[0], where)
+            extra = _Const(default) if qualifier is None else self.expression(
+                self.only_child(qualifier, where), where, depth + 1)
             args = args + (extra,)
         if op not in _UNARY and op not in _BINARY and op not in _NARY:
-            raise self.error(where, f"unsupported MathML element <{op}>")
+            raise self.error(where, f"unsupported MathML element <{_tag(op)}>")
         arity = 1 if op in _UNARY else 2 if op in _BINARY else None
         if (arity is not None and len(args) != arity) or not args or (op == "minus" and len(args) > 2) \
                 or (op in _COMPARE and len(args) < 2):
@@ -607,8 +697,8 @@ class _Reader:
     def variable(self, element) -> tuple[Variable, _Calculation | None, tuple]:
         var_id = element.get("varID")
         if not var_id:
-            raise self.error("variableDef", f"variableDef {element.get('name')!r} has no varID")
-        where = f"variableDef varID={var_id!r}"
+            raise self.error("variableDef", f"variableDef {_quote(element.get('name'))} has no varID")
+        where = f"variableDef varID={_quote(var_id)}"
         initial = element.get("initialValue")
         variable = Variable(
             name=element.get("name", var_id), var_id=var_id, units=element.get("units", ""),
@@ -623,60 +713,93 @@ class _Reader:
             parts = _children(math_element) if math_element is not None else []
             if len(parts) != 1:
                 raise self.error(where, "<calculation> needs one <math> with one expression")
-            calculation = _Calculation(self.expression(parts[0], where))
+            expression = self.expression(parts[0], where)
+            if _nesting(expression) > MAX_EXPRESSION_NESTING:
+                raise self.error(where, f"<calculation> too complex: its code would nest "
+                                        f"{_nesting(expression)} levels deep (at most "
+                                        f"{MAX_EXPRESSION_NESTING})")
+            calculation = _Calculation(expression)
         limits = tuple(None if element.get(k) is None else self.number(element.get(k), where, k)
                        for k in ("minValue", "maxValue"))
         return variable, calculation, limits
 
     def gridded_table(self, element, breakpoints: dict[str, tuple[float, ...]]):
         gt_id = element.get("gtID") or element.get("name") or "?"
-        where = f"griddedTableDef gtID={gt_id!r}"
+        where = f"griddedTableDef gtID={_quote(gt_id)}"
         refs = _child(element, "breakpointRefs")
         bp_ids = [r.get("bpID") for r in _children(refs, "bpRef")] if refs is not None else []
         for bp_id in bp_ids:
             if bp_id not in breakpoints:
-                raise self.error(where, f"unknown breakpoint set bpID={bp_id!r}")
+                raise self.error(where, f"unknown breakpoint set bpID={_quote(bp_id)}")
+        if len(bp_ids) > MAX_TABLE_DIMENSIONS:
+            raise self.error(where, f"{len(bp_ids)} dimensions; at most {MAX_TABLE_DIMENSIONS}")
         data = self.numbers(_text(element, "dataTable"), where)
         expected = math.prod(len(breakpoints[b]) for b in bp_ids)
         if not bp_ids or len(data) != expected:
             raise self.error(where, f"dataTable has {len(data)} values; breakpoints "
-                                    f"{bp_ids} need {expected}")
+                                    f"{_quote(bp_ids, 200)} need {expected}")
         return gt_id, bp_ids, data
+
+    def breakpoint_values(self, text: str | None, where: str, what: str) -> tuple[float, ...]:
+        """Breakpoints: finite, strictly increasing, at least one."""
+        values = self.numbers(text, where)
+        if not values:
+            raise self.error(where, f"{what}: no values")
+        for i, (a, b) in enumerate(zip(values, values[1:])):
+            if not b > a:
+                raise self.error(where, f"{what} must be strictly increasing: value {i + 1} is "
+                                        f"{a!r}, value {i + 2} is {b!r}")
+        if not all(math.isfinite(v) for v in (values[0], values[-1])):  # increasing: ends suffice
+            raise self.error(where, f"{what} must be finite, got {values[0]!r} ... {values[-1]!r}")
+        return values
 
     def breakpoint_set(self, element) -> tuple[str, tuple[float, ...]]:
         bp_id = element.get("bpID")
-        where = f"breakpointDef bpID={bp_id!r}"
-        values = self.numbers(_text(element, "bpVals"), where)
-        if not values or any(b <= a for a, b in zip(values, values[1:])):
-            raise self.error(where, f"breakpoints must be strictly increasing, got {values}")
-        return bp_id, values
+        where = f"breakpointDef bpID={_quote(bp_id)}"
+        if not bp_id:
+            raise self.error(where, "no bpID")
+        return bp_id, self.breakpoint_values(_text(element, "bpVals"), where, "breakpoints")
 
     def independent(self, element, where: str) -> dict:
         extrapolate = element.get("extrapolate", "neither")
         interpolate = element.get("interpolate", "linear")
         if extrapolate not in _EXTRAPOLATE:
-            raise self.error(where, f"extrapolate={extrapolate!r}; allowed: {_EXTRAPOLATE}")
+            raise self.error(where, f"extrapolate={_quote(extrapolate)}; allowed: {_EXTRAPOLATE}")
         if interpolate not in _INTERPOLATE:
-            raise self.error(where, f"interpolate={interpolate!r} not supported; "
+            raise self.error(where, f"interpolate={_quote(interpolate)} not supported; "
                                     f"supported: {_INTERPOLATE}")
         bounds = [None if element.get(k) is None else self.number(element.get(k), where, k)
                   for k in ("min", "max")]
+        if not element.get("varID"):
+            raise self.error(where, f"<{_tag(_local(element.tag))}> has no varID")
         return dict(var_id=element.get("varID"), lower=bounds[0], upper=bounds[1],
                     extrapolate=extrapolate, interpolate=interpolate)
 
     def ungridded_table(self, element) -> _UngriddedTable:
-        where = f"ungriddedTableDef utID={element.get('utID') or element.get('name')!r}"
+        where = f"ungriddedTableDef utID={_quote(element.get('utID') or element.get('name'))}"
         container = _child(element, "dataPoints")
         container = element if container is None else container
         rows = [self.numbers(p.text, where) for p in _children(container, "dataPoint")]
         if not rows or len({len(r) for r in rows}) != 1 or len(rows[0]) < 2:
             raise self.error(where, "dataPoints need equal rows of independent values then the "
                                     "dependent value")
-        return _UngriddedTable([r[:-1] for r in rows], [r[-1] for r in rows])
+        dimensions = len(rows[0]) - 1
+        if dimensions > MAX_UNGRIDDED_DIMENSIONS or len(rows) > MAX_UNGRIDDED_POINTS:
+            raise self.error(where, f"{len(rows)} dataPoints in {dimensions} dimensions; at most "
+                                    f"{MAX_UNGRIDDED_POINTS} in {MAX_UNGRIDDED_DIMENSIONS}")
+        if not all(math.isfinite(x) for r in rows for x in r[:-1]):
+            raise self.error(where, "the independent values of dataPoints must be finite")
+        table = _UngriddedTable([r[:-1] for r in rows], [r[-1] for r in rows])
+        try:  # triangulated now, so that a degenerate point set is refused when the file is read
+            table.prepare()
+        except Exception as exc:  # scipy's QhullError (a RuntimeError), ValueError, ...
+            problem = " ".join(str(exc).split())[:200]
+            raise self.error(where, f"cannot triangulate the dataPoints: {problem}") from None
+        return table
 
     def function(self, element, breakpoints, gridded, ungridded):
         name = element.get("name", "?")
-        where = f"function name={name!r}"
+        where = f"function name={_quote(name)}"
         dependent = _child(element, "dependentVarRef")
         definition = _child(element, "functionDefn")
         if definition is None:  # simple function: independentVarPts + dependentVarPts
@@ -685,9 +808,7 @@ class _Reader:
             if len(points) != 1 or dep is None:
                 raise self.error(where, "needs a functionDefn or independentVarPts/dependentVarPts")
             ref = self.independent(points[0], where)
-            bp = self.numbers(points[0].text, where)
-            if not bp or any(b <= a for a, b in zip(bp, bp[1:])):
-                raise self.error(where, f"independentVarPts must be strictly increasing, got {bp}")
+            bp = self.breakpoint_values(points[0].text, where, "independentVarPts")
             data = self.numbers(dep.text, where)
             if len(data) != len(bp):
                 raise self.error(where, f"{len(bp)} independentVarPts but {len(data)} dependentVarPts")
@@ -702,7 +823,7 @@ class _Reader:
             if kind == "griddedTableRef":
                 gt_id = table[0].get("gtID")
                 if gt_id not in gridded:
-                    raise self.error(where, f"unknown griddedTableRef gtID={gt_id!r}")
+                    raise self.error(where, f"unknown griddedTableRef gtID={_quote(gt_id)}")
                 _, bp_ids, data = gridded[gt_id]
             else:
                 _, bp_ids, data = self.gridded_table(table[0], breakpoints)
@@ -714,7 +835,7 @@ class _Reader:
             if kind == "ungriddedTableRef":
                 ut_id = table[0].get("utID")
                 if ut_id not in ungridded:
-                    raise self.error(where, f"unknown ungriddedTableRef utID={ut_id!r}")
+                    raise self.error(where, f"unknown ungriddedTableRef utID={_quote(ut_id)}")
                 points = ungridded[ut_id]
             else:
                 points = self.ungridded_table(table[0])
@@ -726,26 +847,68 @@ class _Reader:
         raise self.error(where, f"unsupported functionDefn content <{kind}>")
 
 
+def read_file(path: str | Path) -> bytes:
+    """The bytes of a DaveML file: a regular file of at most MAX_FILE_BYTES, else DavemlError."""
+    path = Path(path)
+    source = _printable(str(path))
+    try:
+        with open(path, "rb") as f:
+            mode = os.fstat(f.fileno()).st_mode  # of the file opened, not of a name re-checked later
+            if not stat.S_ISREG(mode):
+                raise DavemlError(f"{source}: cannot read: not a regular file")
+            data = f.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise DavemlError(f"{source}: cannot read: {exc.strerror or exc}") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise DavemlError(f"{source}: cannot read: larger than {MAX_FILE_BYTES} bytes")
+    return data
+
+
 def load(path: str | Path) -> "Model":
     """Read a DaveML file; raises DavemlError naming file, element and problem."""
     path = Path(path)
-    try:
-        root = ET.parse(path).getroot()
-    except (OSError, ET.ParseError) as exc:
-        raise DavemlError(f"{path}: cannot read: {exc}") from exc
-    return _build(root, str(path), path.stem)
+    return _build(_parse_xml(read_file(path), str(path)), str(path), path.stem)
 
 
-def loads(text: str, source: str = "<string>") -> "Model":
-    """Read DaveML from a string (same rules as `load`)."""
+def loads(text: str | bytes, source: str = "<string>") -> "Model":
+    """Read DaveML from a string or bytes (same rules as `load`)."""
+    return _build(_parse_xml(text, source), source, source)
+
+
+def _parse_xml(data: str | bytes, source: str):
+    """The element tree of a document, refusing entity declarations (module docstring).
+
+    A first pass with expat sees the DOCTYPE before anything else and stops at an internal subset,
+    so no entity is ever declared, expanded or fetched; the second pass (ElementTree's C parser on
+    the same, already checked data) builds the tree as before."""
+    source = _printable(source)
+    if len(data) > MAX_FILE_BYTES:
+        raise DavemlError(f"{source}: cannot read: larger than {MAX_FILE_BYTES} bytes")
+
+    def doctype(name, system_id, public_id, has_internal_subset):
+        if has_internal_subset:
+            raise DavemlError(f"{source}: <!DOCTYPE>: an internal DTD subset (entity declarations) "
+                              "is not accepted in a model file")
+
+    def entity(*_):  # unreachable after `doctype`; kept so that no declaration is ever processed
+        raise DavemlError(f"{source}: <!ENTITY>: entity declarations are not accepted")
+
+    checker = expat.ParserCreate()
+    checker.StartDoctypeDeclHandler = doctype
+    checker.EntityDeclHandler = entity
     try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise DavemlError(f"{source}: cannot read: {exc}") from exc
-    return _build(root, source, source)
+        checker.Parse(data, True)
+        return ET.fromstring(data)
+    except DavemlError:
+        raise
+    except (expat.ExpatError, ET.ParseError) as exc:
+        raise DavemlError(f"{source}: cannot read: {exc}") from None
+    except (ValueError, LookupError) as exc:  # e.g. an unknown encoding in the XML declaration
+        raise DavemlError(f"{source}: cannot read: {exc}") from None
 
 
 def _build(root, source: str, fallback_name: str) -> "Model":
+    source = _printable(source)
     reader = _Reader(source)
     if _local(root.tag) != "DAVEfunc":
         raise reader.error(_local(root.tag), "the root element must be <DAVEfunc>")
@@ -758,7 +921,7 @@ def _build(root, source: str, fallback_name: str) -> "Model":
     for element in _children(root, "variableDef"):
         variable, calculation, bounds = reader.variable(element)
         if variable.var_id in variables:
-            raise reader.error(f"variableDef varID={variable.var_id!r}", "duplicate varID")
+            raise reader.error(f"variableDef varID={_quote(variable.var_id)}", "duplicate varID")
         variables[variable.var_id] = variable
         if calculation is not None:
             definitions[variable.var_id] = calculation
@@ -772,11 +935,11 @@ def _build(root, source: str, fallback_name: str) -> "Model":
     ungridded = {e.get("utID"): reader.ungridded_table(e) for e in _children(root, "ungriddedTableDef")}
     for element in _children(root, "function"):
         var_id, lookup = reader.function(element, breakpoints, gridded, ungridded)
-        where = f"function name={lookup.function!r}"
+        where = f"function name={_quote(lookup.function)}"
         if var_id not in variables:
-            raise reader.error(where, f"dependentVarRef {var_id!r} is not a declared variableDef")
+            raise reader.error(where, f"dependentVarRef {_quote(var_id)} is not a declared variableDef")
         if var_id in definitions:
-            raise reader.error(where, f"variable {var_id!r} already has a calculation or function")
+            raise reader.error(where, f"variable {_quote(var_id)} already has a calculation or function")
         definitions[var_id] = lookup
     model = Model(name, source, variables, definitions, limits)
     check = _child(root, "checkData")
@@ -786,7 +949,7 @@ def _build(root, source: str, fallback_name: str) -> "Model":
 
 
 def _check_case(reader: _Reader, model: "Model", shot) -> CheckCase:
-    where = f"staticShot name={shot.get('name')!r}"
+    where = f"staticShot name={_quote(shot.get('name'))}"
 
     def signals(group: str):
         container = _child(shot, group)
@@ -803,7 +966,7 @@ def _check_case(reader: _Reader, model: "Model", shot) -> CheckCase:
             if units is not None and units != target:  # same quantity in other units: convert
                 (f_signal, si_signal), (f_var, si_var) = to_si(units), to_si(target)
                 if si_signal != si_var:
-                    raise reader.error(where, f"signal {label} in {units!r}, variable in {target!r}")
+                    raise reader.error(where, f"signal {label} in {_quote(units)}, variable in {_quote(target)}")
                 value *= f_signal / f_var
                 tol = None if tol is None else tol * f_signal / f_var
             yield var_id, value, tol
@@ -834,18 +997,19 @@ class Model:
         for var_id, definition in definitions.items():
             for used in sorted(definition.inputs()):
                 if used not in variables:
-                    raise DavemlError(f"{source}: <variableDef varID={var_id!r}>: uses undeclared "
-                                      f"variable {used!r}")
+                    raise DavemlError(f"{source}: <variableDef varID={_quote(var_id)}>: uses undeclared "
+                                      f"variable {_quote(used)}")
         for var_id, var in variables.items():
             if var_id not in definitions and not var.is_input and var.initial_value is None:
-                raise DavemlError(f"{source}: <variableDef varID={var_id!r}>: no value: not an "
+                raise DavemlError(f"{source}: <variableDef varID={_quote(var_id)}>: no value: not an "
                                   f"input, and no initialValue, calculation or function")
         sorter = graphlib.TopologicalSorter({v: sorted(definitions[v].inputs()) if v in definitions
                                              else [] for v in variables})
         try:
             self._order = tuple(sorter.static_order())
         except graphlib.CycleError as exc:
-            cycle = " -> ".join(exc.args[1])
+            cycle = " -> ".join(v if v.isprintable() and len(v) <= 40 else _quote(v, 40)
+                                for v in exc.args[1][:20])
             raise DavemlError(f"{source}: <variableDef>: dependency cycle {cycle}") from None
 
     def var_id(self, name_or_id: str, prefer_name: bool = False) -> str:
@@ -858,8 +1022,8 @@ class Model:
         if len(by_name) == 1:
             return by_name[0]
         if by_name:
-            raise DavemlError(f"{self.source}: name {name_or_id!r} is ambiguous: varIDs {by_name}")
-        raise DavemlError(f"{self.source}: no variable with varID or name {name_or_id!r}")
+            raise DavemlError(f"{self.source}: name {_quote(name_or_id)} is ambiguous: varIDs {_quote(by_name, 200)}")
+        raise DavemlError(f"{self.source}: no variable with varID or name {_quote(name_or_id)}")
 
     def _limited(self, var_id: str, value: float) -> float:
         bounds = self._limits.get(var_id)
@@ -870,15 +1034,16 @@ class Model:
         for key, value in values.items():
             var_id = self.var_id(key)
             if not self.variables[var_id].is_input:
-                raise DavemlError(f"{self.source}: {key!r} is not an input (inputs: {list(self.inputs)})")
+                raise DavemlError(f"{self.source}: {_quote(key)} is not an input (inputs: {_quote(list(self.inputs), 200)})")
             given[var_id] = float(value)
         return given
 
     def _default(self, var_id: str) -> float:
         value = self.variables[var_id].initial_value
         if value is None:
-            raise DavemlError(f"{self.source}: input {var_id!r} "
-                              f"({self.variables[var_id].name}) has no value and no initialValue")
+            raise DavemlError(f"{self.source}: input {_quote(var_id)} "
+                              f"({_quote(self.variables[var_id].name)}) has no value and no "
+                              "initialValue")
         return value
 
     def _run(self, env: dict[str, float], order: Sequence[str]) -> dict[str, float]:
@@ -886,7 +1051,11 @@ class Model:
         for var_id in order:
             definition = self._definitions.get(var_id)
             if definition is not None:
-                value = definition.evaluate(env)
+                try:
+                    value = definition.evaluate(env)
+                except (ArithmeticError, ValueError) as exc:  # e.g. division by zero, log(-1)
+                    raise DavemlError(f"{self.source}: <variableDef varID={_quote(var_id)}>: "
+                                      f"cannot evaluate: {type(exc).__name__}: {exc}") from None
             elif var_id in env:
                 value = env[var_id]
             else:
@@ -917,9 +1086,9 @@ class Model:
         input_ids = [self.var_id(k) for k in inputs]
         for key, var_id in zip(inputs, input_ids):
             if not self.variables[var_id].is_input:
-                raise DavemlError(f"{self.source}: {key!r} is not an input (inputs: {list(self.inputs)})")
+                raise DavemlError(f"{self.source}: {_quote(key)} is not an input (inputs: {_quote(list(self.inputs), 200)})")
         if len(set(input_ids)) != len(input_ids):
-            raise DavemlError(f"{self.source}: an input is listed twice: {list(inputs)}")
+            raise DavemlError(f"{self.source}: an input is listed twice: {_quote(list(inputs), 200)}")
         output_ids = [self.var_id(k) for k in outputs]
         order = self._needed(output_ids)
         live: set[str] = set(input_ids)
@@ -931,39 +1100,103 @@ class Model:
                           constants).function()
 
 
+_ALLOWED_CALLS = frozenset({"abs", "float", "bool", "min", "max", "bisect_left", "bisect_right"})
+_ALLOWED_MATH = frozenset({"sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh",
+                           "tanh", "exp", "log", "log10", "floor", "ceil", "pow", "fmod", "sqrt",
+                           "nan", "inf"})
+# Names the compiler makes: variables v<k>, breakpoint search i_/f_/g_<k>, ungridded inputs u_<k>,
+# the search input x and table base b, tables T/BP/U<k>, and the exception handler's names.
+_GENERATED_NAME = re.compile(r"(v|i_|f_|g_|u_|T|BP|U)\d+|x|b|error|_failed|ArithmeticError|ValueError"
+                             r"|math|" + "|".join(_ALLOWED_CALLS))
+_ALLOWED_NODES = (ast.Module, ast.FunctionDef, ast.arguments, ast.arg, ast.Return, ast.Assign,
+                  ast.AugAssign, ast.If, ast.Try, ast.ExceptHandler, ast.Raise, ast.Name, ast.Load,
+                  ast.Store, ast.Constant, ast.BinOp, ast.UnaryOp, ast.BoolOp, ast.Compare,
+                  ast.IfExp, ast.Call, ast.Attribute, ast.Subscript, ast.Tuple, ast.Add, ast.Sub,
+                  ast.Mult, ast.Div, ast.USub, ast.Not, ast.And, ast.Or, ast.Lt, ast.LtE, ast.Gt,
+                  ast.GtE, ast.Eq, ast.NotEq)
+
+
+def _check_generated(source: str) -> None:
+    """Refuse generated source that contains anything but the compiler's own vocabulary: one
+    function `daveml_model` of positional v<k> arguments, assignments, ifs and arithmetic on
+    generated names, numeric constants, math.<function> and the allowed builtins. No string
+    constant, import, attribute of anything but math, keyword argument or other statement can
+    pass, whatever the generator was given (the module docstring's rule, enforced)."""
+    tree = ast.parse(source)
+    body = tree.body
+    if len(body) != 1 or not isinstance(body[0], ast.FunctionDef) or body[0].name != "daveml_model" \
+            or body[0].decorator_list or body[0].returns is not None:
+        raise DavemlError("internal error: generated code is not one plain function")
+    for node in ast.walk(tree):
+        problem = None
+        if not isinstance(node, _ALLOWED_NODES):
+            problem = f"a {type(node).__name__} node"
+        elif isinstance(node, ast.Constant) and type(node.value) not in (int, float, type(None)):
+            problem = f"a {type(node.value).__name__} constant"
+        elif isinstance(node, ast.Name) and not _GENERATED_NAME.fullmatch(node.id):
+            problem = f"the name {_quote(node.id)}"
+        elif isinstance(node, ast.arg) and (node.annotation is not None
+                                            or not re.fullmatch(r"v\d+", node.arg)):
+            problem = f"the argument {_quote(node.arg)}"
+        elif isinstance(node, ast.arguments) and (node.defaults or node.kw_defaults or node.vararg
+                                                  or node.kwarg or node.kwonlyargs):
+            problem = "defaults or keyword arguments"
+        elif isinstance(node, ast.Attribute) and not (
+                isinstance(node.value, ast.Name) and node.value.id == "math"
+                and node.attr in _ALLOWED_MATH and isinstance(node.ctx, ast.Load)):
+            problem = f"the attribute {_quote(node.attr)}"
+        elif isinstance(node, ast.Call) and (node.keywords or not (
+                isinstance(node.func, ast.Attribute) or (
+                    isinstance(node.func, ast.Name)
+                    and (node.func.id in _ALLOWED_CALLS or node.func.id == "_failed"
+                         or re.fullmatch(r"U\d+", node.func.id))))):
+            problem = "a call of something not allowed"
+        if problem is not None:
+            raise DavemlError(f"internal error: generated code contains {problem}; refused")
+
+
+_compiled_count = 0  # numbers the compiled functions' pseudo file names (for tracebacks)
+
+
 class _Generator:
-    """Python source of one compiled function (see Model.compile)."""
+    """Python source of one compiled function (see Model.compile and the module docstring).
+
+    Every name in the source is the compiler's own (v<k> for the k-th variable of the file) and
+    every number is formatted by `_literal`; tables are objects in the function's namespace."""
 
     def __init__(self, model: Model, inputs, outputs, order, constants):
         self.model, self.inputs, self.outputs = model, inputs, outputs
         self.order, self.constants = order, constants
-        self.names: dict[str, str] = {}
-        for var_id in model.variables:
-            name = "v_" + re.sub(r"\W", "_", var_id)
-            while name in self.names.values():
-                name += "_"
-            self.names[var_id] = name
-        self.globals: dict[str, str] = {}  # source name -> literal
-        self.namespace: dict[str, object] = {"math": math, "bisect_right": bisect_right,
-                                             "bisect_left": bisect_left}
+        self.names: dict[str, str] = {var_id: f"v{k}" for k, var_id in enumerate(model.variables)}
+        self.tables: dict[tuple, str] = {}  # (prefix, values) -> namespace name
+        # No builtins but those the templates use (module docstring).
+        self.namespace: dict[str, object] = {
+            "__builtins__": {}, "math": math, "bisect_right": bisect_right, "bisect_left": bisect_left,
+            "abs": abs, "float": float, "bool": bool, "min": min, "max": max,
+            "ArithmeticError": ArithmeticError, "ValueError": ValueError, "_failed": self.failed}
         self.axes: dict[_Axis, int] = {}
         self.lines: list[str] = []
+
+    def failed(self, error: Exception, values: tuple) -> DavemlError:
+        """The error a compiled function raises when the model cannot be evaluated at `values`."""
+        inputs = ", ".join(f"{_quote(v, 40)} = {x!r}" for v, x in zip(self.inputs, values))
+        return DavemlError(f"{self.model.source}: compiled model: cannot evaluate at {inputs}: "
+                           f"{type(error).__name__}: {error}")
 
     def name(self, var_id: str) -> str:
         return _literal(self.constants[var_id]) if var_id in self.constants else self.names[var_id]
 
     def constant(self, prefix: str, values: tuple[float, ...]) -> str:
-        literal = "(" + ", ".join(_literal(v) for v in values) + ("," if len(values) == 1 else "") + ")"
-        for existing, text in self.globals.items():
-            if text == literal:
-                return existing
-        name = f"{prefix}{len(self.globals)}"
-        self.globals[name] = literal
-        return name
+        """The namespace name of a table (equal tables share one)."""
+        key = (prefix, values)
+        if key not in self.tables:
+            self.tables[key] = name = f"{prefix}{len(self.tables)}"
+            self.namespace[name] = tuple(float(v) for v in values)
+        return self.tables[key]
 
     def clamp_lines(self, target: str, bounds) -> None:
         for bound, below in bounds:
-            self.lines.append(f"    if {target} {'<' if below else '>'} {_literal(bound)}: "
+            self.lines.append(f"if {target} {'<' if below else '>'} {_literal(bound)}: "
                               f"{target} = {_literal(bound)}")
 
     def axis(self, axis: _Axis) -> int:
@@ -972,27 +1205,25 @@ class _Generator:
             return self.axes[axis]
         k = self.axes[axis] = len(self.axes)
         bp, n = self.constant("BP", axis.breakpoints), len(axis.breakpoints)
-        self.lines.append(f"    # breakpoints {axis.bp_id} at {axis.var_id} (extrapolate="
-                          f"{axis.extrapolate}, interpolate={axis.interpolate})")
-        self.lines.append(f"    x = {self.name(axis.var_id)}")
+        self.lines.append(f"x = {self.name(axis.var_id)}")
         self.clamp_lines("x", axis._bounds())
         if not axis.interpolates:
             if n == 1:
-                self.lines.append(f"    i_{k} = 0")
+                self.lines.append(f"i_{k} = 0")
             elif axis.interpolate == "ceiling":
-                self.lines.append(f"    i_{k} = min(bisect_left({bp}, x), {n - 1})")
+                self.lines.append(f"i_{k} = min(bisect_left({bp}, x), {n - 1})")
             else:
-                self.lines.append(f"    i_{k} = min(bisect_right({bp}, x) - 1, {n - 1})")
+                self.lines.append(f"i_{k} = min(bisect_right({bp}, x) - 1, {n - 1})")
                 if axis.interpolate == "discrete":
-                    self.lines.append(f"    if i_{k} < {n - 1} and x - {bp}[i_{k}] > "
+                    self.lines.append(f"if i_{k} < {n - 1} and x - {bp}[i_{k}] > "
                                       f"{bp}[i_{k} + 1] - x: i_{k} += 1")
             return k
-        self.lines.append(f"    i_{k} = bisect_right({bp}, x) - 1")
-        self.lines.append(f"    if i_{k} > {n - 2}: i_{k} = {n - 2}")
+        self.lines.append(f"i_{k} = bisect_right({bp}, x) - 1")
+        self.lines.append(f"if i_{k} > {n - 2}: i_{k} = {n - 2}")
         if axis.extrapolate in ("min", "both"):
-            self.lines.append(f"    elif i_{k} < 0: i_{k} = 0")
-        self.lines.append(f"    f_{k} = (x - {bp}[i_{k}]) / ({bp}[i_{k} + 1] - {bp}[i_{k}])")
-        self.lines.append(f"    g_{k} = 1.0 - f_{k}")
+            self.lines.append(f"elif i_{k} < 0: i_{k} = 0")
+        self.lines.append(f"f_{k} = (x - {bp}[i_{k}]) / ({bp}[i_{k} + 1] - {bp}[i_{k}])")
+        self.lines.append(f"g_{k} = 1.0 - f_{k}")
         return k
 
     def gridded(self, lookup: _GriddedLookup) -> str:
@@ -1001,7 +1232,7 @@ class _Generator:
         strides = lookup.strides
         base = " + ".join(f"i_{k} * {s}" if s != 1 else f"i_{k}"
                           for k, s, axis in zip(ks, strides, lookup.axes) if len(axis.breakpoints) > 1)
-        self.lines.append(f"    b = {base or '0'}")
+        self.lines.append(f"b = {base or '0'}")
 
         def corner(d: int, offset: int) -> str:
             if d == len(ks):
@@ -1014,12 +1245,12 @@ class _Generator:
         return corner(0, 0)
 
     def ungridded(self, lookup: _UngriddedLookup) -> str:
-        table = f"U{sum(1 for n in self.namespace if n.startswith('U'))}"
+        table = f"U{len(self.namespace)}"
         self.namespace[table] = lookup.table
         args = []
         for j, axis in enumerate(lookup.axes):
             target = f"u_{j}"
-            self.lines.append(f"    {target} = {self.name(axis.var_id)}")
+            self.lines.append(f"{target} = {self.name(axis.var_id)}")
             bounds = [(b, below) for b, below in ((axis.lower, True), (axis.upper, False))
                       if b is not None]
             self.clamp_lines(target, bounds)
@@ -1027,6 +1258,7 @@ class _Generator:
         return f"{table}({', '.join(args)})"
 
     def function(self) -> Callable[..., tuple]:
+        global _compiled_count
         model = self.model
         for var_id in self.order:
             if var_id in self.inputs:
@@ -1043,23 +1275,29 @@ class _Generator:
                     expression = self.ungridded(definition)
             target = self.names[var_id]
             if expression is not None:
-                self.lines.append(f"    {target} = {expression}")
+                self.lines.append(f"{target} = {expression}")
             self.clamp_lines(target, [(b, below) for b, below in
                                       zip(model._limits.get(var_id, (None, None)), (True, False))
                                       if b is not None])
         returned = ", ".join(self.name(v) for v in self.outputs)
-        function_name = "daveml_" + (re.sub(r"\W+", "_", model.name).strip("_").lower() or "model")
-        header = [f"# Generated from {model.source} ({model.name}) by f16sim daveml.compile.",
-                  f"# inputs: {', '.join(self.inputs)}; outputs: {', '.join(self.outputs)};"
-                  " file units.", "import math", "from bisect import bisect_left, bisect_right", ""]
-        header += [f"{name} = {literal}" for name, literal in self.globals.items()]
-        signature = ", ".join(self.names[v] for v in self.inputs)
-        body = self.lines or []
-        source = "\n".join(header + ["", "", f"def {function_name}({signature}):"] + body
-                           + [f"    return ({returned}{',' if len(self.outputs) == 1 else ''})", ""])
-        filename = f"<daveml {model.name}: {function_name}>"
+        arguments = [self.names[v] for v in self.inputs]
+        # The body runs in a try (free in CPython 3.11 unless raised): a division by zero or a math
+        # domain error in the model becomes a DavemlError naming the inputs.
+        body = ["        " + line for line in self.lines]
+        body.append(f"        return ({returned}{',' if len(self.outputs) == 1 else ''})")
+        source = "\n".join(
+            ["# Generated by f16sim daveml.compile: v<k> is the k-th variableDef of the model,",
+             "# T/BP/U<k> are its tables (objects, not source). fn.variables maps the names back.",
+             f"def daveml_model({', '.join(arguments)}):", "    try:", *body,
+             "    except (ArithmeticError, ValueError) as error:",
+             f"        raise _failed(error, ({', '.join(arguments)}{',' if len(arguments) == 1 else ''}))"
+             " from None", ""])
+        _check_generated(source)
+        _compiled_count += 1
+        filename = f"<daveml compiled model {_compiled_count}>"
         linecache.cache[filename] = (len(source), None, source.splitlines(True), filename)
         exec(compile(source, filename, "exec"), self.namespace)
-        fn = self.namespace[function_name]
+        fn = self.namespace["daveml_model"]
         fn.source, fn.inputs, fn.outputs = source, tuple(self.inputs), tuple(self.outputs)
+        fn.variables = {self.names[v]: v for v in self.order}
         return fn
