@@ -94,7 +94,7 @@ def _quote(text, limit: int = 80) -> str:
     return quoted if len(quoted) <= limit else quoted[:limit - 5] + "...'" + f" ({len(text)} chars)"
 
 
-def _printable(source: str) -> str:
+def printable(source: str) -> str:
     """A file name as is, or escaped if it holds characters that would break a one-line message."""
     return source if source.isprintable() else repr(source)
 
@@ -850,13 +850,15 @@ class _Reader:
 def read_file(path: str | Path) -> bytes:
     """The bytes of a DaveML file: a regular file of at most MAX_FILE_BYTES, else DavemlError."""
     path = Path(path)
-    source = _printable(str(path))
+    source = printable(str(path))
     try:
         with open(path, "rb") as f:
             mode = os.fstat(f.fileno()).st_mode  # of the file opened, not of a name re-checked later
             if not stat.S_ISREG(mode):
                 raise DavemlError(f"{source}: cannot read: not a regular file")
             data = f.read(MAX_FILE_BYTES + 1)
+    except FileNotFoundError:
+        raise DavemlError(f"{source}: cannot read: no such file") from None
     except OSError as exc:
         raise DavemlError(f"{source}: cannot read: {exc.strerror or exc}") from None
     if len(data) > MAX_FILE_BYTES:
@@ -881,7 +883,7 @@ def _parse_xml(data: str | bytes, source: str):
     A first pass with expat sees the DOCTYPE before anything else and stops at an internal subset,
     so no entity is ever declared, expanded or fetched; the second pass (ElementTree's C parser on
     the same, already checked data) builds the tree as before."""
-    source = _printable(source)
+    source = printable(source)
     if len(data) > MAX_FILE_BYTES:
         raise DavemlError(f"{source}: cannot read: larger than {MAX_FILE_BYTES} bytes")
 
@@ -908,7 +910,7 @@ def _parse_xml(data: str | bytes, source: str):
 
 
 def _build(root, source: str, fallback_name: str) -> "Model":
-    source = _printable(source)
+    source = printable(source)
     reader = _Reader(source)
     if _local(root.tag) != "DAVEfunc":
         raise reader.error(_local(root.tag), "the root element must be <DAVEfunc>")

@@ -30,6 +30,7 @@ parameters as for the document, and the engine's gyroscopic moment is not modell
 """
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 from pathlib import Path
 
@@ -79,30 +80,47 @@ def _require(model: daveml.Model, path: Path, names) -> None:
 # The bundled files are read when this module is imported. In an FMU, Python keeps the module of
 # the first instance (sys.modules), and pythonfmu extracts every instance to its own resources
 # folder: this module's __file__ can name the folder of an instance that has since been freed.
-_BUNDLED_TEXT = {path: path.read_text() for path in (AERO_FILE, PROPULSION_FILE, INERTIA_FILE)}
+_BUNDLED_TEXT = {path: path.read_bytes() for path in (AERO_FILE, PROPULSION_FILE, INERTIA_FILE)}
 
 
 @lru_cache(maxsize=8)
-def _parse(text: str, source: str) -> daveml.Model:
+def _parse(data: bytes, source: str) -> daveml.Model:
     """Parse a DaveML document once per process and content (parsing takes ~20 ms)."""
-    return daveml.loads(text, source)
+    return daveml.loads(data, source)
 
 
 def load_model(path: Path) -> daveml.Model:
-    """A bundled DaveML file (read at import) or any other by path."""
+    """A bundled DaveML file (read at import) or any other by path (daveml.read_file's bounds).
+    Raises DavemlError naming the file and the problem."""
     path = Path(path)
-    text = _BUNDLED_TEXT.get(path)
-    if text is None:
-        if not path.is_file():
-            raise ParameterError(f"aero_model = {str(path)!r}: no such file")
-        text = path.read_text()
-    return _parse(text, str(path))
+    data = _BUNDLED_TEXT.get(path)
+    if data is None:
+        data = daveml.read_file(path)
+    return _parse(data, str(path))
+
+
+def _aero_model_error(path: Path, exc: daveml.DavemlError) -> ParameterError:
+    """The Airframe's `aero_model` parameter refused: its name and value first, then the reader's
+    place and problem (the reader's message starts with the file name, said once here)."""
+    detail = str(exc)
+    prefix = f"{daveml.printable(str(path))}: "
+    detail = detail[len(prefix):] if detail.startswith(prefix) else detail
+    return ParameterError(f"aero_model = {str(path)!r}: not a usable DaveML model: {detail}")
 
 
 @lru_cache(maxsize=32)
 def _compiled(model: daveml.Model, inputs: tuple[str, ...], outputs: tuple[str, ...]):
     """One compiled function per model and signature (restoring an FMU state rebuilds the aircraft)."""
     return model.compile(inputs, outputs)
+
+
+def _reference_length(model: daveml.Model, path: Path, name: str, factor: float) -> float:
+    """A reference area or length (SI) of the aerodynamic model: a positive, finite constant."""
+    value = model.variables[model.var_id(name)].initial_value
+    if value is None or not (0.0 < value * factor < math.inf):
+        raise ParameterError(f"aero_model = {str(path)!r}: {name} = {value!r}: expected a positive, "
+                             "finite initialValue")
+    return value * factor
 
 
 def table_aerodynamics(path: Path = AERO_FILE, cg_from_mrc: tuple[float, float, float] = (0.0, 0.0, 0.0)):
@@ -112,14 +130,18 @@ def table_aerodynamics(path: Path = AERO_FILE, cg_from_mrc: tuple[float, float, 
     Returns (loads, (S, b, c)) with loads(rho, V, alpha, beta, ca, sa, cb, sb, p_r, q_r, r_r,
     da, de, dr) -> (fx, fy, fz, l, m, n) in N and N m about the CG.
     """
-    model = load_model(path)
-    _require(model, path, AERO_INPUTS + AERO_OUTPUTS + AERO_REFERENCES)
-    coefficients = _compiled(model, AERO_INPUTS, AERO_OUTPUTS)
-    # The reference geometry: constants of the file (variables with an initialValue).
-    s, b, c = (model.variables[model.var_id(n)].initial_value * f
-               for n, f in zip(AERO_REFERENCES, _si_factors(model, AERO_REFERENCES)))
-    # SI -> the file's units, per input; the output coefficients are non-dimensional.
-    k_v, k_a, k_b, k_p, k_q, k_r, k_de, k_da, k_dr = (1.0 / f for f in _si_factors(model, AERO_INPUTS))
+    try:
+        model = load_model(path)
+        _require(model, path, AERO_INPUTS + AERO_OUTPUTS + AERO_REFERENCES)
+        coefficients = _compiled(model, AERO_INPUTS, AERO_OUTPUTS)
+        # The reference geometry: constants of the file (variables with an initialValue).
+        s, b, c = (_reference_length(model, path, n, f)
+                   for n, f in zip(AERO_REFERENCES, _si_factors(model, AERO_REFERENCES)))
+        # SI -> the file's units, per input; the output coefficients are non-dimensional.
+        k_v, k_a, k_b, k_p, k_q, k_r, k_de, k_da, k_dr = (1.0 / f for f in
+                                                          _si_factors(model, AERO_INPUTS))
+    except daveml.DavemlError as exc:
+        raise _aero_model_error(path, exc) from None
     k_da = -k_da  # the file's aileron is positive for a left roll (module docstring)
     rx, ry, rz = cg_from_mrc
 
