@@ -167,19 +167,28 @@ def build_profile(key: str, spec: dict, base_dir: Path, base_value: float = 0.0)
 
 
 def _read_table(where: str, path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """(times, values) of a CSV command table; any damage is a ScenarioError naming the key, the
+    file, the line and the problem (the file may come from anywhere)."""
     if not path.is_file():
         raise ScenarioError(f"{where}.file = {str(path)!r}: no such file")
     rows = []
-    with open(path, newline="") as f:
-        for i, row in enumerate(csv.reader(f)):
-            if not row or row[0].strip().startswith("#"):
-                continue
-            try:
-                rows.append((float(row[0]), float(row[1])))
-            except (ValueError, IndexError):
-                if i == 0:
-                    continue  # a header row
-                raise ScenarioError(f"{where}.file: line {i + 1} of {path.name} is not 'time,value'") from None
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            for i, row in enumerate(csv.reader(f)):
+                if not row or row[0].strip().startswith("#"):
+                    continue
+                try:
+                    rows.append((float(row[0]), float(row[1])))
+                except (ValueError, IndexError):
+                    if i == 0:
+                        continue  # a header row
+                    raise ScenarioError(f"{where}.file: line {i + 1} of {path.name} is not "
+                                        "'time,value'") from None
+                if not all(map(math.isfinite, rows[-1])):
+                    raise ScenarioError(f"{where}.file: line {i + 1} of {path.name}: time and value "
+                                        "must be finite numbers")
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise ScenarioError(f"{where}.file: {path.name}: cannot read: {exc}") from None
     if len(rows) < 2:
         raise ScenarioError(f"{where}.file: {path.name} needs at least two 'time,value' rows")
     table = np.array(rows)

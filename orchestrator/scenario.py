@@ -149,7 +149,18 @@ def _facade_variables(model: str) -> dict:
 def _check_keys(where: str, table: dict, allowed: set[str]) -> None:
     for key in table:
         if key not in allowed:
-            raise ScenarioError(f"{where}{key}: unknown key; allowed: {', '.join(sorted(allowed))}")
+            shown = key if key.isprintable() and key.strip() == key and key else repr(key)
+            raise ScenarioError(f"{where}{shown}: unknown key; allowed: {', '.join(sorted(allowed))}")
+
+
+def _table(where: str, value) -> dict:
+    """`value` if it is a TOML table, else a ScenarioError naming the key (scenario files come
+    from anywhere: every value is checked for its type before it is used)."""
+    if not isinstance(value, dict):
+        shown = repr(value)
+        raise ScenarioError(f"{where} = {shown if len(shown) <= 80 else shown[:77] + '...'}: "
+                            "expected a table")
+    return value
 
 
 def _number(where: str, value, low: float = -math.inf, high: float = math.inf, *, low_open=False) -> float:
@@ -186,9 +197,11 @@ def load(path: str | Path) -> Scenario:
     if not path.is_file():
         raise ScenarioError(f"scenario {str(path)!r}: no such file; bundled: {', '.join(bundled())}")
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{path.name}: not valid TOML: {exc}") from None
+    except (UnicodeDecodeError, OSError) as exc:
+        raise ScenarioError(f"{path.name}: cannot read: {exc}") from None
     return from_dict(data, path.parent, default_name=path.stem)
 
 
@@ -240,28 +253,28 @@ def from_dict(data: dict, base_dir: Path = Path("."), default_name: str = "scena
         set_parameter("Airframe", name, _number(f"initial_condition.{key}", value) * factor,
                       f"initial_condition.{key}")
 
-    turbulence = dict(data.get("turbulence", {}))
+    turbulence = dict(_table("turbulence", data.get("turbulence", {})))
     if "level" in turbulence:
         level = turbulence.pop("level")
-        if level not in TURBULENCE_LEVELS:
+        if not isinstance(level, str) or level not in TURBULENCE_LEVELS:
             raise ScenarioError(f"turbulence.level = {level!r}: expected one of {', '.join(TURBULENCE_LEVELS)}")
         set_parameter("Environment", "turbulence_intensity", TURBULENCE_LEVELS[level], "turbulence.level")
     for key, value in turbulence.items():
         set_parameter("Environment", key, value, f"turbulence.{key}")
     for key, value in data.get("controller", {}).get("parameters", {}).items():
         set_parameter(system.order[-1], key, value, f"controller.parameters.{key}")
-    for key, value in data.get("sensors", {}).items():
+    for key, value in _table("sensors", data.get("sensors", {})).items():
         set_parameter("Sensors", key, value, f"sensors.{key}")
-    overrides = data.get("parameters", {})
+    overrides = _table("parameters", data.get("parameters", {}))
     _check_keys("parameters.", overrides, set(system.components))
     for component, table in overrides.items():
-        for key, value in table.items():
+        for key, value in _table(f"parameters.{component}", table).items():
             set_parameter(component, key, value, f"parameters.{component}.{key}")
 
     trim_controls = _trim(data.get("trim"), parameters, set_parameter) if trimmed else None
     commands = _commands(data, base_dir, parameters["Airframe"], trim_controls)
 
-    recording = data.get("recording", {})
+    recording = _table("recording", data.get("recording", {}))
     _check_keys("recording.", recording, {"decimation", "signals"})
     decimation = recording.get("decimation", 1)
     if isinstance(decimation, bool) or not isinstance(decimation, int) or decimation < 1:
@@ -269,6 +282,9 @@ def from_dict(data: dict, base_dir: Path = Path("."), default_name: str = "scena
     signals = None
     if "signals" in recording:
         signals = {}
+        if not isinstance(recording["signals"], list):
+            raise ScenarioError(f"recording.signals = {recording['signals']!r}: expected a list of "
+                                "'Component.variable'")
         for s in recording["signals"]:
             component, _, var = str(s).partition(".")
             v = variables.get(component, {}).get(var)
@@ -277,7 +293,7 @@ def from_dict(data: dict, base_dir: Path = Path("."), default_name: str = "scena
                                     f"{', '.join(system.components)}")
             signals.setdefault(component, []).append(var)
 
-    stop = data.get("stop", {})
+    stop = _table("stop", data.get("stop", {}))
     _check_keys("stop.", stop, STOP_KEYS)
     conditions = []
     if stop.get("ground", True):
@@ -296,8 +312,8 @@ def from_dict(data: dict, base_dir: Path = Path("."), default_name: str = "scena
     if "campaign" in data or "dispersions" in data:
         from .campaign import campaign_spec
 
-        campaign = campaign_spec(data.get("campaign", {}), data.get("dispersions", {}), variables,
-                                 signals)
+        campaign = campaign_spec(_table("campaign", data.get("campaign", {})),
+                                 _table("dispersions", data.get("dispersions", {})), variables, signals)
     _check_aircraft_parameters(parameters["Airframe"], campaign)
     return Scenario(
         name=str(data.get("name", default_name)), description=str(data.get("description", "")),
@@ -333,7 +349,7 @@ def _with_controller(table, system: SystemDescription) -> SystemDescription:
         raise ScenarioError(f"controller = {table!r}: expected a table with model, inputs, outputs")
     _check_keys("controller.", table, CONTROLLER_KEYS)
     model, name = table.get("model", "Controller"), table.get("name", "Controller")
-    if model not in FMU_FOLDERS:
+    if not isinstance(model, str) or model not in FMU_FOLDERS:
         raise ScenarioError(f"controller.model = {model!r}: expected an FMU of the suite: "
                             f"{', '.join(FMU_FOLDERS)}")
     default_inputs, default_outputs = example_controller_mapping()
