@@ -88,7 +88,7 @@ def read_timeseries(folder: Path) -> tuple[np.ndarray, dict[str, np.ndarray], di
     except FileNotFoundError:
         raise RunFolderError(f"{where}: no such file (not a run folder?)") from None
     except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise RunFolderError(f"{where}: cannot read: {_shown(str(exc))}") from None
+        raise RunFolderError(f"{where}: cannot read: {' '.join(str(exc).split())}") from None
     data = np.array(rows, dtype=float).reshape(-1, len(names))
     signals = {n: data[:, j] for j, n in enumerate(names) if n != "time"}
     return data[:, 0], signals, dict(zip(names[1:], units[1:]))
