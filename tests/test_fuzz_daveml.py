@@ -15,6 +15,7 @@ file runs in about 10 s on the 2-core machine.
 from __future__ import annotations
 
 import math
+import os
 import re
 import time
 import tracemalloc
@@ -283,6 +284,17 @@ def test_a_file_beyond_the_size_bound_is_refused_before_it_is_parsed(tmp_path):
     with pytest.raises(daveml.DavemlError, match=r"big\.dml: cannot read: larger than"):
         daveml.load(big)
     assert time.perf_counter() - start < 1.0
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs named pipes (POSIX)")
+def test_a_fifo_or_a_device_is_refused_without_waiting(tmp_path):
+    fifo = tmp_path / "model.dml"
+    os.mkfifo(fifo)  # opening it for reading would wait for a writer forever
+    for path in (fifo, "/dev/zero"):
+        start = time.perf_counter()
+        with pytest.raises(daveml.DavemlError, match="cannot read: not a regular file"):
+            daveml.load(path)
+        assert time.perf_counter() - start < 1.0
 
 
 # Memory bound, stated: reading and compiling a file of n bytes allocates at most 40 n bytes at

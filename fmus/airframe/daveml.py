@@ -852,9 +852,10 @@ def read_file(path: str | Path) -> bytes:
     path = Path(path)
     source = printable(str(path))
     try:
-        with open(path, "rb") as f:
-            mode = os.fstat(f.fileno()).st_mode  # of the file opened, not of a name re-checked later
-            if not stat.S_ISREG(mode):
+        # O_NONBLOCK: opening a FIFO must not wait for a writer; the type is checked on the file
+        # opened (fstat), not on a name that could change in between.
+        with os.fdopen(os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0)), "rb") as f:
+            if not stat.S_ISREG(os.fstat(f.fileno()).st_mode):
                 raise DavemlError(f"{source}: cannot read: not a regular file")
             data = f.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:
