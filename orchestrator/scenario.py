@@ -202,7 +202,10 @@ def load(path: str | Path) -> Scenario:
         raise ScenarioError(f"{path.name}: not valid TOML: {exc}") from None
     except (UnicodeDecodeError, OSError) as exc:
         raise ScenarioError(f"{path.name}: cannot read: {exc}") from None
-    return from_dict(data, path.parent, default_name=path.stem)
+    try:
+        return from_dict(data, path.parent, default_name=path.stem)
+    except ScenarioError as exc:  # the file, then the key, the value and what is allowed
+        raise ScenarioError(f"{path.name}: {exc}") from None
 
 
 def bundled() -> list[str]:

@@ -37,14 +37,16 @@ VALUES = st.recursive(SCALARS.filter(lambda v: v is not None),
 KEYS = st.one_of(st.sampled_from(sorted(scenario.TOP_KEYS)), st.text(max_size=10))
 
 
-def validate(check) -> None:
-    """Run check(); it may succeed or raise ScenarioError with a one-line message."""
+def validate(check, prefix: str = "") -> None:
+    """Run check(); it may succeed or raise ScenarioError with a one-line message (starting with
+    `prefix`, the file's name, where a file is read)."""
     start = time.perf_counter()
     try:
         check()
     except ScenarioError as exc:
         message = str(exc)
-        assert message and "\n" not in message, message
+        assert message.startswith(prefix) and len(message) > len(prefix), message
+        assert "\n" not in message, message
     assert time.perf_counter() - start < TIME_BOUND
 
 
@@ -84,7 +86,7 @@ def test_random_tables_validate_or_fail_with_a_scenario_error(data, tmp_path):
 def test_random_scenario_files_load_or_fail_with_a_scenario_error(content, tmp_path):
     path = tmp_path / "fuzzed.toml"
     path.write_bytes(content.encode() if isinstance(content, str) else content)
-    validate(lambda: scenario.load(path))
+    validate(lambda: scenario.load(path), prefix="fuzzed.toml: ")
 
 
 # -- CSV command tables --------------------------------------------------------------------------
@@ -112,7 +114,7 @@ def test_random_csv_tables_give_a_profile_or_fail_with_a_scenario_error(content,
         profile = build_profile("elevator_deg", {"type": "table", "file": "table.csv"}, tmp_path)
         results.append([profile(t) for t in (-1.0, 0.0, 0.5, 1e3)])
 
-    validate(read)
+    validate(read, prefix="commands.elevator_deg.file: ")
     for values in results:  # an accepted table gives finite commands everywhere
         assert all(math.isfinite(v) for v in values), values
 
