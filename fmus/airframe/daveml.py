@@ -81,7 +81,7 @@ MAX_FILE_BYTES = 16 * 1024 * 1024  # the NASA F-16 aero model is 175 kB
 MAX_EXPRESSION_NESTING = 100  # generated-expression depth; Python's parser stops at 200 parentheses
 MAX_TABLE_DIMENSIONS = 10  # 2**10 corner terms per interpolated lookup
 MAX_UNGRIDDED_DIMENSIONS = 4
-MAX_UNGRIDDED_POINTS = 10_000
+MAX_UNGRIDDED_POINTS = 5_000  # the 4-D triangulation of 5000 points takes ~3 s
 
 
 class DavemlError(ModelError):
