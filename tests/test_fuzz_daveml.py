@@ -10,7 +10,7 @@ message is one line that starts with the file's name and says the place (<elemen
 bound for the largest file accepted.
 
 Reproducible: derandomize=True (examples from a fixed seed), a bounded example count; the whole
-file runs in about 10 s on the 2-core machine.
+file runs in about 6 s on the 2-core machine.
 """
 from __future__ import annotations
 

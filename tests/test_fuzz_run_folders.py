@@ -2,7 +2,7 @@
 written by write_run, then damaged (truncated anywhere, bytes replaced, rows dropped or
 duplicated, cells replaced, the file replaced by random bytes or removed). read_timeseries either
 reads it, and what it returns is what the file holds, or raises RunFolderError with a one-line
-message naming the file and the line. Reproducible (derandomize=True); about 3 s.
+message naming the file and the line. Reproducible (derandomize=True); about 2 s.
 """
 from __future__ import annotations
 

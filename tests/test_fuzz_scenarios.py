@@ -2,7 +2,7 @@
 (random text, random tables, the bundled scenarios with keys replaced, deleted or added) and CSV
 command tables (random and damaged files). Each either gives a scenario / profile or fails with
 ScenarioError and a one-line message; never another exception, never beyond a time bound.
-Reproducible (derandomize=True) with bounded example counts: about 15 s on the 2-core machine.
+Reproducible (derandomize=True) with bounded example counts: about 5 s on the 2-core machine.
 """
 from __future__ import annotations
 
