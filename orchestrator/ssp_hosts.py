@@ -112,6 +112,10 @@ def bound_parameter_set(archive: str):
                 for p in values.parameters:
                     q = Parameter(name=f"{component.name}.{p.name}")
                     q.type, q.value, q.unit = p.type, p.value, getattr(p, "unit", None)
+                    if p.type == "Boolean":
+                        # fmpy 0.3.32's set_value sets a Boolean as `value != 0.0` ("TODO: convert
+                        # literals"): the .ssv's "false" would become true. Hand it a number.
+                        q.value = 1.0 if str(p.value).strip().lower() in ("true", "1") else 0.0
                     combined.parameters.append(q)
     return combined
 

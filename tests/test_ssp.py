@@ -1,7 +1,8 @@
 """SSP export (issue 7): the archive is standard, and libcosim and fmpy fly it like our master.
 
-The document scenario (section 11 set-up, base commands) is exported, shortened to 1 s (1000 steps
-of 1 ms, the test budget), flown by libcosim (libcosimpy, `from_ssp_file`) and by fmpy's SSP
+The document's set-up in still air (scenario document-still-air: section 11 initial state and
+aircraft, base commands, no turbulence) is exported, shortened to 1 s (1000 steps of 1 ms, the
+test budget), flown by libcosim (libcosimpy, `from_ssp_file`) and by fmpy's SSP
 master in child processes (orchestrator/ssp_hosts.py), and compared with orchestrator.master in
 the same scheme: both tools step Jacobi. Where the tools and our master do exactly the same
 arithmetic the comparison is bit for bit; where they initialise differently (stated per test) the
@@ -34,7 +35,8 @@ NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
 
 @pytest.fixture(scope="module")
 def document():
-    sc = scenarios.load("document")
+    # Still air: the libcosim tolerances below are derived for a run without turbulence.
+    sc = scenarios.load("document-still-air")
     return dataclasses.replace(sc, duration=STEPS * sc.step)
 
 
@@ -109,7 +111,10 @@ def test_parameter_sets_hold_the_scenario(archive, document):
                 for c in document.system.components}
     for component, values in document.parameters.items():
         for name, value in values.items():
-            assert float(sets[component][name]) == float(value)
+            if isinstance(value, bool):  # SSP writes xs:boolean, "true" or "false"
+                assert sets[component][name] == str(value).lower(), name
+            else:
+                assert float(sets[component][name]) == float(value), name
     for c in document.system.connections:
         if c.source_component == COMMANDS:
             assert float(sets[c.target_component][c.target_variable]) == document.commands[c.source_variable](0.0)
@@ -186,3 +191,30 @@ def test_third_party_master_flies_the_archive_like_ours(tool, archive, master_ru
         name = f"Sensors.specific_force_{axis}_measured"
         difference = np.abs(run[name] - jacobi.signals[name][1:STEPS + 1])
         assert difference[-100:].max() < 1e-8, name
+
+
+def test_fmpy_applies_the_archive_s_boolean_parameters(tmp_path):
+    """The document scenario in turbulence sets a Boolean parameter (turbulence_stationary_start =
+    false, filters from zero state). fmpy 0.3.32's SSP master would set the .ssv's "false" as true
+    (ssp_hosts.bound_parameter_set hands it a number): its turbulence then equals our master's bit
+    for bit, and starts from zero. 200 steps (0.2 s): the turbulence is well under way by then."""
+    steps = 200
+    sc = dataclasses.replace(scenarios.load("document"), duration=steps * 1e-3)
+    assert sc.parameters["Environment"]["turbulence_stationary_start"] is False
+    for name in FMU_FOLDERS:
+        built_fmu(name)
+    archive = export_ssp(tmp_path / "document.ssp", sc, build_dir=built_fmu("Actuators").parent)
+    out = tmp_path / "fmpy.npz"
+    proc = subprocess.run([sys.executable, "-m", "f16sim.orchestrator.ssp_hosts", "fmpy", str(archive),
+                           str(steps), str(out)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    with np.load(out) as data:
+        run = {k: data[k] for k in data.files}
+    fmus = {m: built_fmu(m) for m in set(sc.system.components.values())}
+    ours = simulate(sc.system, fmus, duration=sc.duration, step=sc.step, consistent_initialization=False,
+                    commands=sc.commands, parameters=sc.parameters, scheme="jacobi", stop_on_nan=False)
+    names = [f"Environment.turbulence_{a}" for a in "uvw"] + ["Airframe.beta", "Airframe.r"]
+    for name in names:
+        assert np.array_equal(run[name], ours.signals[name][1:steps + 1]), name
+    assert ours.signals["Environment.turbulence_w"][0] == 0.0  # zero state at t = 0
+    assert np.ptp(run["Environment.turbulence_w"]) > 0.1  # light turbulence, sigma_w ~ 0.8 m/s
