@@ -271,6 +271,22 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--progress", action="store_true", help="show the progress bar even without a terminal")
     p.set_defaults(handler=_campaign)
 
+    def _check_fmu(args) -> int:  # one FMU alone; the checks and the report: orchestrator/check_fmu.py
+        from .check_fmu import command
+        return command(args.path, slot=args.slot, n_steps=args.steps, step=args.step_size,
+                       build_dir=args.build_dir)
+
+    p = commands.add_parser("check-fmu", help="check one FMU alone: validation, FMI life cycle, reset, "
+                                              "state, clean exit, and with --slot its fit in the system")
+    p.add_argument("path", help="the .fmu file (or a suite FMU's name: built from source)")
+    p.add_argument("--slot", help="the place in the suite's system it should fit: Actuators, Environment, "
+                                  "Airframe, Sensors or Controller (a [controller] table's default wiring)")
+    p.add_argument("--steps", type=int, default=1000, help="steps of the life-cycle run (default 1000)")
+    p.add_argument("--step-size", type=float, default=1e-3, help="communication step, s (default 0.001)")
+    p.add_argument("--build-dir", type=Path, default=build.DEFAULT_BUILD_DIR,
+                   help="where a suite FMU given by name is built")
+    p.set_defaults(handler=_check_fmu)
+
     args = parser.parse_args(argv)
     return args.handler(args)
 

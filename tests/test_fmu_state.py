@@ -13,6 +13,8 @@ import pytest
 from fmu_harness import FmuInstance, built_fmu, model_variables
 
 from f16sim.fmus.build import FMU_FOLDERS
+from f16sim.orchestrator.testing import (assert_bit_identical_rerun, assert_reset_reruns,
+                                         assert_state_round_trip, exciting_inputs, record)
 
 STEP = 1e-3
 # Parameters that make every random process run: moderate turbulence (the environment's noise
@@ -21,26 +23,11 @@ PARAMETERS = {"Environment": {"turbulence_intensity": 2, "seed": 7}, "Sensors": 
               "Actuators": {}, "Airframe": {}, "Controller": {}}
 
 
-def _inputs(instance: FmuInstance) -> list[tuple[str, float]]:
-    return [(n, float(v.start)) for n, v in instance.variables.items() if v.causality == "input"]
-
-
-def _real_outputs(instance: FmuInstance) -> list[str]:
-    return [n for n, v in instance.variables.items() if v.causality == "output" and v.type == "Real"]
-
-
 def _run(instance: FmuInstance, n_steps: int) -> np.ndarray:
-    """Step with inputs that vary with time around their start values (deterministic in t); an
-    input that starts at 0 moves within [0, 0.02], inside every declared range (throttle: [0, 1])."""
-    inputs, outputs = _inputs(instance), _real_outputs(instance)
-    record = np.empty((n_steps, len(outputs)))
-    for k in range(n_steps):
-        t = instance.time
-        instance.set({name: start * (1.0 + 0.05 * np.sin(7.0 * t + j)) if start
-                      else 0.01 * (1.0 + np.sin(5.0 * t + j)) for j, (name, start) in enumerate(inputs)})
-        instance.step(STEP)
-        record[k] = instance.get(*outputs)
-    return record
+    """Step with inputs that vary with time around their start values (deterministic in t;
+    testing.exciting_inputs): an input that starts at 0 moves within [0, 0.02], inside every
+    declared range (throttle: [0, 1])."""
+    return record(instance, n_steps=n_steps, step=STEP, inputs=exciting_inputs(instance)).array()[1:]
 
 
 def _new(name: str) -> FmuInstance:
@@ -57,31 +44,13 @@ def test_capabilities_declared(name):
 
 @pytest.mark.parametrize("name", list(FMU_FOLDERS))
 def test_state_restored_in_place_and_from_bytes(name):
-    """Save at t1, run to t2, restore, rerun -> identical; the serialised state, deserialised in a
-    second instance of the same FMU, gives the same continuation too (RNG state included)."""
-    with _new(name) as first, _new(name) as second:
-        _run(first, 40)
-        t1 = first.time
-        state = first.slave.getFMUstate()
-        serialised = first.slave.serializeFMUstate(state)
-        continuation = _run(first, 60)
-        # The continuation must be a moving record, or equality would prove nothing.
-        assert np.ptp(continuation, axis=0).max() > 0
-
-        first.slave.setFMUstate(state)
-        first.time = t1
-        assert np.array_equal(_run(first, 60), continuation)
-        first.slave.setFMUstate(state)  # a state can be restored more than once
-        first.time = t1
-        assert np.array_equal(_run(first, 60), continuation)
-
-        _run(second, 5)  # a different history, overwritten by the state
-        restored = second.slave.deSerializeFMUstate(serialised)
-        second.slave.setFMUstate(restored)
-        second.time = t1
-        assert np.array_equal(_run(second, 60), continuation)
-        first.slave.freeFMUstate(state)
-        second.slave.freeFMUstate(restored)
+    """Save at t1, run to t2, restore, rerun -> identical (twice); the serialised state,
+    deserialised in a second instance of the same FMU with another history, gives the same
+    continuation too (RNG state included). The continuation must move, or equality would prove
+    nothing (testing.assert_state_round_trip checks all of it)."""
+    continuation = assert_state_round_trip(built_fmu(name), PARAMETERS[name], n_before=40, n_after=60,
+                                           step=STEP)
+    assert np.ptp(continuation, axis=0).max() > 0
 
 
 @pytest.mark.parametrize("name", ["Environment", "Sensors"])
@@ -107,11 +76,7 @@ def test_restored_state_carries_the_random_generator(name):
 @pytest.mark.parametrize("name", list(FMU_FOLDERS))
 def test_reset_reruns_identically(name):
     """fmi2Reset, then the same parameters and inputs: the same run, bit for bit."""
-    with _new(name) as inst:
-        first = _run(inst, 50)
-        inst.slave.reset()
-        inst.initialize(parameters=PARAMETERS[name])
-        assert np.array_equal(_run(inst, 50), first)
+    assert_reset_reruns(built_fmu(name), PARAMETERS[name], n_steps=50, step=STEP)
 
 
 def test_several_instances_interleaved_equal_solo_runs():
@@ -136,11 +101,7 @@ def test_several_instances_interleaved_equal_solo_runs():
 @pytest.mark.parametrize("name", list(FMU_FOLDERS))
 def test_free_and_reinstantiate(name):
     """A tool rerunning a simulation: instantiate, run, free, three times in one process."""
-    runs = []
-    for _ in range(3):
-        with _new(name) as inst:
-            runs.append(_run(inst, 30))
-    assert all(np.array_equal(r, runs[0]) for r in runs[1:])
+    assert_bit_identical_rerun(built_fmu(name), PARAMETERS[name], runs=3, n_steps=30, step=STEP)
 
 
 @pytest.mark.parametrize("name", list(FMU_FOLDERS))

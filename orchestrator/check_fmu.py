@@ -1,0 +1,351 @@
+"""`f16sim check-fmu PATH [--slot SLOT]`: one FMU alone, checked for what a host needs to know.
+
+    f16sim check-fmu build/fmus/Controller.fmu --slot Controller
+    f16sim check-fmu Controller --slot Controller          # a suite FMU by name, built from source
+
+Rows of the report, in order:
+- fmpy validation: fmpy.validation.validate_fmu (schema, names, ModelStructure, start values,
+  causality/variability, units); and whether it is an FMI 2.0 co-simulation FMU at all.
+- instantiate, initialise, step, terminate, free: a plain host in a child process (fmpy's
+  FMU2Slave and nothing of this suite; default parameters, inputs at their start values, loggingOn
+  so the FMU's messages appear in the detail of a failing row), one row per FMI stage.
+- process exit: that child's own exit after freeing the FMU, by the interpreter's normal exit
+  (no os._exit): exit code 0, or the code or signal it died of. A crash at exit is a failure: a
+  host (a tool, a batch job) that loads the FMU would die the same way.
+- reset and FMU state save/restore: f16sim.orchestrator.testing's assert_reset_reruns and
+  assert_state_round_trip with every Real input varied (exciting_inputs), in a second child, so
+  that a crash there cannot take the report with it. State save/restore is "n/a" for an FMU that
+  does not declare canGetAndSetFMUstate and canSerializeFMUstate (optional in FMI 2.0).
+- slot (with --slot): whether the variables fit that place of the suite's system
+  (orchestrator/system.py, closed loop with the example controller's wiring): each variable
+  connected there by name, with its causality and the unit of what it connects to. A component
+  slot (Actuators, Environment, Airframe, Sensors) needs every connected variable; the Controller
+  slot (the default wiring of a [controller] table) needs no particular signal, but each input
+  must be one the slot feeds and at least one output must drive an actuator command. An input
+  the slot cannot feed is a failure: it would stay at its start value. Extra outputs are fine.
+
+Exit status: 0 when no row failed ("n/a" is not a failure), 1 when one did, 2 for a bad command line.
+"""
+from __future__ import annotations
+
+import json
+import math
+import signal
+import subprocess
+import sys
+import tempfile
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+PASS, FAIL, NOT_APPLICABLE, NOT_RUN = "pass", "FAIL", "n/a", "not run"
+LIFE_CYCLE = ("instantiate", "initialise", "step", "terminate", "free")
+SLOTS = ("Actuators", "Environment", "Airframe", "Sensors", "Controller")
+
+# The plain host of the life-cycle child: fmpy only, so the row says what any fmpy-based tool sees.
+# Each stage is written to the results file as it completes, so a crash keeps what went before.
+PLAIN_HOST = r'''
+import json, sys
+path, results, n_steps, step = sys.argv[1], sys.argv[2], int(sys.argv[3]), float(sys.argv[4])
+out = open(results, "w")
+
+def report(stage, ok, detail=""):
+    out.write(json.dumps({"check": stage, "ok": ok, "detail": detail}) + "\n")
+    out.flush()
+
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+md = read_model_description(path)
+slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), instanceName="check_fmu",
+                  modelIdentifier=md.coSimulation.modelIdentifier)
+stage, t, instantiated = "instantiate", 0.0, False
+try:
+    slave.instantiate(loggingOn=True)
+    instantiated = True
+    report(stage, True)
+    stage = "initialise"
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    slave.exitInitializationMode()
+    report(stage, True, "default parameters, inputs at their start values")
+    stage = "step"
+    for k in range(n_steps):
+        slave.doStep(currentCommunicationPoint=t, communicationStepSize=step)
+        t = (k + 1) * step
+    report(stage, True, f"{n_steps} steps of {step:g} s, to t = {t:g} s")
+    stage = "terminate"
+    slave.terminate()
+    report(stage, True)
+except Exception as exc:
+    report(stage, False, str(exc) + (f" (at t = {t:g} s)" if stage == "step" else ""))
+if instantiated:  # a host frees what it instantiated, after a failure too
+    try:
+        slave.freeInstance()
+        report("free", True)
+    except Exception as exc:
+        report("free", False, str(exc))
+out.close()
+'''
+
+# The second child: reset and state round trip with the package's testing module.
+TESTING_HOST = r'''
+import json, sys
+import numpy as np
+from fmpy import read_model_description
+from f16sim.orchestrator import testing
+path, results = sys.argv[1], sys.argv[2]
+out = open(results, "w")
+
+def report(check, ok, detail=""):
+    out.write(json.dumps({"check": check, "ok": ok, "detail": detail}) + "\n")
+    out.flush()
+
+cs = read_model_description(path).coSimulation
+checks = [("reset", testing.assert_reset_reruns,
+           "run 50 steps, fmi2Reset, initialise, run again: identical")]
+if cs.canGetAndSetFMUstate and cs.canSerializeFMUstate:
+    checks.append(("state", testing.assert_state_round_trip,
+                   "saved after 40 steps, restored twice and serialised into a second instance: "
+                   "the same 60-step continuation"))
+else:
+    report("state", None, "the FMU does not declare canGetAndSetFMUstate and canSerializeFMUstate")
+for check, run, what in checks:
+    try:
+        rows = run(path, require_motion=False)
+    except Exception as exc:  # AssertionError (a difference) or FmuError (a refused call)
+        report(check, False, str(exc).strip().splitlines()[0] if str(exc).strip() else repr(exc))
+    else:
+        moved = rows.size > 0 and np.ptp(rows, axis=0).max() > 0
+        report(check, True, what + ("" if moved else " (but no output moved: the equality is trivial)"))
+out.close()
+'''
+
+
+class UsageError(ValueError):
+    """A bad command line: the message is the one line to show."""
+
+
+@dataclass(frozen=True)
+class Row:
+    check: str
+    status: str  # PASS, FAIL, NOT_APPLICABLE or NOT_RUN
+    detail: str = ""
+
+
+@dataclass(frozen=True)
+class SlotPort:
+    causality: str  # what the FMU's variable must be: "input" or "output"
+    unit: str       # the unit of what it connects to
+    peers: tuple[str, ...]  # the "Component.variable" it connects to
+
+
+# -- the slot ---------------------------------------------------------------------------------------
+def slot_ports(slot: str) -> dict[str, SlotPort]:
+    """The variables the suite's system connects at `slot` (the closed loop with the example
+    controller's wiring), with the causality and the unit of what each connects to."""
+    from .system import COMMAND_UNITS, COMMANDS, example_controller_mapping, f16_system, interface_of, \
+        with_controller
+
+    system = with_controller(f16_system(), "Controller", *example_controller_mapping())
+    units = {COMMANDS: {c: u for c, u in COMMAND_UNITS.items()}}
+    for component, model in system.components.items():
+        units[component] = {name: port.unit for name, port in interface_of(model).items()}
+    ports: dict[str, SlotPort] = {}
+    for c in system.connections:
+        if c.target_component == slot:
+            name, causality, peer = c.target_variable, "input", c.source
+        elif c.source_component == slot:
+            name, causality, peer = c.source_variable, "output", c.target
+        else:
+            continue
+        component, _, variable = peer.partition(".")
+        before = ports.get(name, SlotPort(causality, units[component][variable], ()))
+        ports[name] = SlotPort(causality, before.unit, before.peers + (peer,))
+    return ports
+
+
+def slot_problems(fmu: Path, slot: str) -> tuple[list[str], str]:
+    """(what does not fit, a summary of what does) for the FMU's variables at `slot`."""
+    from .system import interface_of
+
+    ports, own = slot_ports(slot), interface_of(slot, fmu_path=fmu)
+    controller = slot == "Controller"
+    problems, connected = [], {"input": 0, "output": 0}
+    for name, port in ports.items():
+        arrow = "<-" if port.causality == "input" else "->"
+        where = f"{arrow} {', '.join(port.peers)}"
+        mine = own.get(name)
+        if mine is None:
+            if not controller:
+                problems.append(f"missing {port.causality} {name} [{port.unit}] ({where})")
+        elif mine.causality != port.causality:
+            problems.append(f"{name} is {mine.causality}, the slot needs an {port.causality} ({where})")
+        elif mine.unit != port.unit:
+            problems.append(f"{name} has unit {mine.unit or 'none'!r}, the slot needs {port.unit!r} ({where})")
+        else:
+            connected[port.causality] += 1
+    unfed = [name for name, mine in own.items() if mine.causality == "input" and name not in ports]
+    if unfed:
+        slot_inputs = sorted(n for n, p in ports.items() if p.causality == "input")
+        problems.append(f"inputs nothing in slot {slot} feeds (they would stay at their start values): "
+                        f"{', '.join(unfed)}; the slot's inputs: {', '.join(slot_inputs)}")
+    if controller and connected["output"] == 0:
+        commands = sorted(n for n, p in ports.items() if p.causality == "output")
+        problems.append(f"no output drives an actuator command; the slot's outputs: {', '.join(commands)}")
+    return problems, f"{connected['input']} inputs and {connected['output']} outputs connect by name, unit"
+
+
+# -- the checks -------------------------------------------------------------------------------------
+def _child(script: str, fmu: Path, extra: list[str], timeout: float) -> tuple[dict, int | None, str]:
+    """Run a child Python on the FMU; (its results by check, its exit status, its output)."""
+    with tempfile.TemporaryDirectory(prefix="check_fmu_") as folder:
+        results = Path(folder) / "results.jsonl"
+        results.touch()
+        try:
+            proc = subprocess.run([sys.executable, "-c", script, str(fmu), str(results), *extra],
+                                  capture_output=True, text=True, timeout=timeout)
+            status, output = proc.returncode, (proc.stdout + proc.stderr).strip()
+        except subprocess.TimeoutExpired as exc:
+            status = None
+            output = f"timed out after {timeout:g} s " + ((exc.stdout or b"").decode(errors="replace")
+                                                          if isinstance(exc.stdout, bytes) else (exc.stdout or ""))
+        found = {}
+        for line in results.read_text().splitlines():
+            try:
+                entry = json.loads(line)
+            except json.JSONDecodeError:
+                continue  # a line cut short by a crash
+            found[entry["check"]] = entry
+    return found, status, output
+
+
+def exit_description(status: int | None, timeout: float) -> str:
+    if status is None:
+        return f"did not exit within {timeout:g} s (killed)"
+    if status < 0:
+        try:
+            name = signal.Signals(-status).name
+        except ValueError:
+            name = f"signal {-status}"
+        return f"died of {name} ({status})"
+    return f"exit code {status}"
+
+
+def _fmu_messages(output: str) -> str:
+    """The FMU's error lines among a child's output (fmpy's logger prints [ERROR] ...)."""
+    lines = [l.strip() for l in output.splitlines() if "ERROR" in l or "FATAL" in l or "Error" in l]
+    return "; ".join(dict.fromkeys(lines))[:600]
+
+
+def check_fmu(fmu: Path, slot: str | None = None, n_steps: int = 1000, step: float = 1e-3,
+              timeout: float = 300.0) -> tuple[list[Row], str]:
+    """The rows of the report and a one-line description of the FMU."""
+    from fmpy import read_model_description
+    from fmpy.validation import validate_fmu
+
+    rows = []
+    problems = validate_fmu(str(fmu))
+    try:
+        md = read_model_description(str(fmu), validate=False)
+    except Exception as exc:
+        return [Row("fmpy validation", FAIL, f"no readable modelDescription.xml: {exc}")] + \
+            [Row(c, NOT_RUN) for c in (*LIFE_CYCLE, "process exit", "reset", "state save/restore")], str(fmu)
+    counts = {c: sum(v.causality == c for v in md.modelVariables) for c in ("input", "output", "parameter")}
+    about = (f"{md.modelName}, FMI {md.fmiVersion}, {counts['input']} inputs, {counts['output']} outputs, "
+             f"{counts['parameter']} parameters")
+    if problems:
+        rows.append(Row("fmpy validation", FAIL, "; ".join(problems[:5])
+                        + (f" (and {len(problems) - 5} more)" if len(problems) > 5 else "")))
+    else:
+        rows.append(Row("fmpy validation", PASS, "modelDescription.xml valid (schema, names, structure, units)"))
+    if md.fmiVersion != "2.0" or md.coSimulation is None:
+        rows.append(Row("FMI 2.0 co-simulation", FAIL, f"fmiVersion {md.fmiVersion}, co-simulation "
+                        f"{'yes' if md.coSimulation is not None else 'no'}: the suite hosts FMI 2.0 co-simulation"))
+        return rows + [Row(c, NOT_RUN) for c in (*LIFE_CYCLE, "process exit", "reset", "state save/restore")], about
+
+    found, status, output = _child(PLAIN_HOST, fmu, [str(n_steps), repr(step)], timeout)
+    failed_before = False
+    for stage in LIFE_CYCLE:
+        label = f"step ({n_steps} x {step:g} s)" if stage == "step" else stage
+        entry = found.get(stage)
+        if entry is None:
+            if failed_before:
+                rows.append(Row(label, NOT_RUN))
+            else:
+                failed_before = True
+                rows.append(Row(label, FAIL, f"the child process {exit_description(status, timeout)} "
+                                             f"during this stage; {_fmu_messages(output) or output[-300:]}"))
+        elif entry["ok"]:
+            rows.append(Row(label, PASS, entry["detail"]))
+        else:
+            failed_before = stage != "free" or failed_before
+            messages = _fmu_messages(output)
+            rows.append(Row(label, FAIL, entry["detail"] + (f"; FMU: {messages}" if messages else "")))
+    if status == 0:
+        rows.append(Row("process exit", PASS, "exit code 0 after freeing the FMU (normal interpreter exit)"))
+    else:
+        tail = output.strip().splitlines()[-1][:200] if output.strip() else ""
+        rows.append(Row("process exit", FAIL, f"the child (load, step, free) {exit_description(status, timeout)}"
+                                              + (f": {tail}" if tail else "")))
+
+    found, status, output = _child(TESTING_HOST, fmu, [], timeout)
+    for check, label in (("reset", "reset"), ("state", "state save/restore")):
+        entry = found.get(check)
+        if entry is None:
+            rows.append(Row(label, FAIL, f"the child process {exit_description(status, timeout)} during "
+                                         f"this check; {output.strip().splitlines()[-1][:200] if output.strip() else ''}"))
+        else:
+            rows.append(Row(label, {True: PASS, False: FAIL, None: NOT_APPLICABLE}[entry["ok"]], entry["detail"]))
+
+    if slot is not None:
+        trouble, summary = slot_problems(fmu, slot)
+        rows.append(Row(f"slot {slot}", FAIL if trouble else PASS, "\n".join(trouble) or summary))
+    return rows, about
+
+
+def report(fmu: Path, about: str, rows: list[Row]) -> str:
+    width = max(len(r.check) for r in rows)
+    lines = [f"check-fmu {fmu} ({about})", f"{'check':{width}}  {'result':7}  detail"]
+    for r in rows:  # a detail of several lines (one per problem) continues under its column
+        first, *more = r.detail.splitlines() or [""]
+        lines.append(f"{r.check:{width}}  {r.status:7}  {first}".rstrip())
+        lines += [f"{'':{width}}  {'':7}  {line}" for line in more]
+    failed = [r.check for r in rows if r.status == FAIL]
+    lines.append(f"{len(failed)} of {len(rows)} checks FAILED: {', '.join(failed)}" if failed
+                 else f"all {len(rows)} checks passed" + (" (n/a: not declared by the FMU)"
+                                                          if any(r.status == NOT_APPLICABLE for r in rows) else ""))
+    return "\n".join(lines)
+
+
+def run(path: str, slot: str | None = None, n_steps: int = 1000, step: float = 1e-3,
+        build_dir: Path | None = None, out=sys.stdout) -> int:
+    """The command: print the report; 0 if nothing failed, else 1. Raises UsageError."""
+    from .testing import fmu_path
+
+    if slot is not None and slot not in SLOTS:
+        raise UsageError(f"--slot {slot!r}: expected one of {', '.join(SLOTS)}")
+    if n_steps < 1:
+        raise UsageError(f"--steps {n_steps}: expected an integer >= 1")
+    if not (math.isfinite(step) and step > 0):
+        raise UsageError(f"--step-size {step}: expected a number > 0 (s)")
+    try:
+        fmu = fmu_path(path, build_dir).resolve()
+    except FileNotFoundError as exc:
+        raise UsageError(str(exc)) from None
+    if fmu.is_dir():
+        raise UsageError(f"{path}: a folder; give the .fmu file")
+    if not zipfile.is_zipfile(fmu):
+        raise UsageError(f"{path}: not an FMU (an FMU is a zip archive with a modelDescription.xml)")
+    rows, about = check_fmu(fmu, slot, n_steps, step)
+    print(report(fmu, about, rows), file=out)
+    return 1 if any(r.status == FAIL for r in rows) else 0
+
+
+def command(path: str, **options) -> int:
+    """`f16sim check-fmu`: run(), with a bad command line reported as one line (exit status 2)."""
+    try:
+        return run(path, **options)
+    except UsageError as exc:
+        print(f"f16sim check-fmu: {exc}", file=sys.stderr)
+        return 2
