@@ -114,7 +114,8 @@ for check, run, what in checks:
     try:
         rows = run(path, require_motion=False)
     except Exception as exc:  # AssertionError (a difference) or FmuError (a refused call)
-        report(check, False, str(exc).strip().splitlines()[0] if str(exc).strip() else repr(exc))
+        report(check, False, "; ".join(l.strip() for l in str(exc).splitlines() if l.strip())[:600]
+               or repr(exc))
     else:
         moved = rows.size > 0 and np.ptp(rows, axis=0).max() > 0
         report(check, True, what + ("" if moved else " (but no output moved: the equality is trivial)"))
