@@ -339,7 +339,8 @@ def run(path: str, slot: str | None = None, n_steps: int = 1000, step: float = 1
     if not zipfile.is_zipfile(fmu):
         raise UsageError(f"{path}: not an FMU (an FMU is a zip archive with a modelDescription.xml)")
     rows, about = check_fmu(fmu, slot, n_steps, step)
-    print(report(fmu, about, rows), file=out)
+    shown = Path(path) if Path(path).exists() else fmu  # as given, or where a suite FMU was built
+    print(report(shown, about, rows), file=out)
     return 1 if any(r.status == FAIL for r in rows) else 0
 
 

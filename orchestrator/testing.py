@@ -13,7 +13,8 @@ Inputs are given by name, each as a number (held), a function of time t (s), a c
 (`command_profile`: the scenario profiles of orchestrator/profiles.py, in the unit named, converted
 to SI once) or the same profile as a table, as in a scenario's [commands.<key>]:
 {"type": "doublet", "unit": "deg", "start": 0.1, "width": 0.2, "amplitude": 2.0}. A profile's SI
-unit must be the input's declared unit. Without `unit`, a table is in the input's own unit.
+unit must be the input's declared unit; profiles know the scenarios' command units (deg, rad, N,
+kN, pct). Without `unit`, a table is in the input's own unit (rad/s, m/s, ...).
 A profile rides on the input's start value unless it sets `offset`.
 
 The checks a host relies on raise AssertionError with what differs (usable from pytest, unittest
