@@ -148,8 +148,7 @@ def test_variables_that_do_not_fit_the_slot_fail_it_and_only_it(tmp_path):
     controller = _edited_copy(built_fmu("Controller"), tmp_path, rename_input_and_declare_elevator_in_rad_per_s)
     status, out, err, rows = check_fmu(str(controller), "--slot", "Controller")
     assert status == 1
-    result, detail = rows["slot Controller"]
-    assert result == "FAIL"
+    assert rows["slot Controller"][0] == "FAIL"
     following = out[out.index("slot Controller"):]  # one problem per line
     assert "nothing in slot Controller feeds (they would stay at their start values): q_measured;" in following
     assert "elevator_cmd has unit 'rad/s', the slot needs 'rad' (-> Actuators.elevator_cmd)" in following
