@@ -40,6 +40,7 @@ from pathlib import Path
 
 PASS, FAIL, NOT_APPLICABLE, NOT_RUN = "pass", "FAIL", "n/a", "not run"
 LIFE_CYCLE = ("instantiate", "initialise", "step", "terminate", "free")
+RUN_CHECKS = (*LIFE_CYCLE, "process exit", "reset", "state save/restore")  # the rows that load the FMU
 SLOTS = ("Actuators", "Environment", "Airframe", "Sensors", "Controller")
 
 # The plain host of the life-cycle child: fmpy only, so the row says what any fmpy-based tool sees.
@@ -205,12 +206,10 @@ def _child(script: str, fmu: Path, extra: list[str], timeout: float) -> tuple[di
         results.touch()
         try:
             proc = subprocess.run([sys.executable, "-c", script, str(fmu), str(results), *extra],
-                                  capture_output=True, text=True, timeout=timeout)
-            status, output = proc.returncode, (proc.stdout + proc.stderr).strip()
-        except subprocess.TimeoutExpired as exc:
-            status = None
-            output = f"timed out after {timeout:g} s " + ((exc.stdout or b"").decode(errors="replace")
-                                                          if isinstance(exc.stdout, bytes) else (exc.stdout or ""))
+                                  capture_output=True, timeout=timeout)
+            status, output = proc.returncode, proc.stdout + proc.stderr
+        except subprocess.TimeoutExpired as exc:  # subprocess.run has killed the child
+            status, output = None, (exc.stdout or b"") + (exc.stderr or b"")
         found = {}
         for line in results.read_text().splitlines():
             try:
@@ -218,7 +217,11 @@ def _child(script: str, fmu: Path, extra: list[str], timeout: float) -> tuple[di
             except json.JSONDecodeError:
                 continue  # a line cut short by a crash
             found[entry["check"]] = entry
-    return found, status, output
+    return found, status, output.decode(errors="replace").strip()
+
+
+def _last_line(output: str) -> str:
+    return output.splitlines()[-1][:200] if output else ""
 
 
 def exit_description(status: int | None, timeout: float) -> str:
@@ -251,7 +254,7 @@ def check_fmu(fmu: Path, slot: str | None = None, n_steps: int = 1000, step: flo
         md = read_model_description(str(fmu), validate=False)
     except Exception as exc:
         return [Row("fmpy validation", FAIL, f"no readable modelDescription.xml: {exc}")] + \
-            [Row(c, NOT_RUN) for c in (*LIFE_CYCLE, "process exit", "reset", "state save/restore")], str(fmu)
+            [Row(c, NOT_RUN) for c in RUN_CHECKS], str(fmu)
     counts = {c: sum(v.causality == c for v in md.modelVariables) for c in ("input", "output", "parameter")}
     about = (f"{md.modelName}, FMI {md.fmiVersion}, {counts['input']} inputs, {counts['output']} outputs, "
              f"{counts['parameter']} parameters")
@@ -263,7 +266,7 @@ def check_fmu(fmu: Path, slot: str | None = None, n_steps: int = 1000, step: flo
     if md.fmiVersion != "2.0" or md.coSimulation is None:
         rows.append(Row("FMI 2.0 co-simulation", FAIL, f"fmiVersion {md.fmiVersion}, co-simulation "
                         f"{'yes' if md.coSimulation is not None else 'no'}: the suite hosts FMI 2.0 co-simulation"))
-        return rows + [Row(c, NOT_RUN) for c in (*LIFE_CYCLE, "process exit", "reset", "state save/restore")], about
+        return rows + [Row(c, NOT_RUN) for c in RUN_CHECKS], about
 
     found, status, output = _child(PLAIN_HOST, fmu, [str(n_steps), repr(step)], timeout)
     failed_before = False
@@ -276,7 +279,7 @@ def check_fmu(fmu: Path, slot: str | None = None, n_steps: int = 1000, step: flo
             else:
                 failed_before = True
                 rows.append(Row(label, FAIL, f"the child process {exit_description(status, timeout)} "
-                                             f"during this stage; {_fmu_messages(output) or output[-300:]}"))
+                                             f"during this stage; {_fmu_messages(output) or _last_line(output)}"))
         elif entry["ok"]:
             rows.append(Row(label, PASS, entry["detail"]))
         else:
@@ -286,7 +289,7 @@ def check_fmu(fmu: Path, slot: str | None = None, n_steps: int = 1000, step: flo
     if status == 0:
         rows.append(Row("process exit", PASS, "exit code 0 after freeing the FMU (normal interpreter exit)"))
     else:
-        tail = output.strip().splitlines()[-1][:200] if output.strip() else ""
+        tail = _last_line(output)
         rows.append(Row("process exit", FAIL, f"the child (load, step, free) {exit_description(status, timeout)}"
                                               + (f": {tail}" if tail else "")))
 
@@ -295,7 +298,7 @@ def check_fmu(fmu: Path, slot: str | None = None, n_steps: int = 1000, step: flo
         entry = found.get(check)
         if entry is None:
             rows.append(Row(label, FAIL, f"the child process {exit_description(status, timeout)} during "
-                                         f"this check; {output.strip().splitlines()[-1][:200] if output.strip() else ''}"))
+                                         f"this check; {_last_line(output)}"))
         else:
             rows.append(Row(label, {True: PASS, False: FAIL, None: NOT_APPLICABLE}[entry["ok"]], entry["detail"]))
 
