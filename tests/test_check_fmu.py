@@ -71,6 +71,21 @@ class CrashAtExit(Fmi2Slave):
 '''
 
 
+# pythonfmu 0.7.0 can corrupt the heap when a host that does not work around it exits (issue 15,
+# docs/pythonfmu.md): measured with today's FMUs, 1 in 25 plain-host children of the Sensors FMU
+# died of SIGABRT ("corrupted double-linked list") after freeing it. check-fmu rightly reports that
+# as a failure; on the suite's own FMUs these tests accept that one failure, in the process exit
+# row only, while this is True. Set it to False when the fix of issue 15 is merged.
+PYTHONFMU_EXIT_CRASH_POSSIBLE = True
+
+
+def not_passed(rows: dict[str, tuple[str, str]]) -> list[str]:
+    """The rows that did not pass, less a process exit that died of the pythonfmu crash above."""
+    known = re.compile(r"died of SIG(ABRT|SEGV)")
+    return [c for c, (result, detail) in rows.items() if result != "pass"
+            and not (PYTHONFMU_EXIT_CRASH_POSSIBLE and c == "process exit" and known.search(detail))]
+
+
 def check_fmu(*args: str) -> tuple[int, str, str, dict[str, tuple[str, str]]]:
     """(exit status, stdout, stderr, rows: check -> (result, detail)) of the command."""
     p = subprocess.run([sys.executable, "-m", "f16sim.orchestrator.cli", "check-fmu", *args],
@@ -99,14 +114,18 @@ def _edited_copy(fmu: Path, dest: Path, edit) -> Path:
 
 def test_the_suite_controller_passes_every_check_in_its_slot():
     status, out, err, rows = check_fmu(str(built_fmu("Controller")), "--slot", "Controller")
-    assert status == 0, out + err
     assert list(rows) == ["fmpy validation", "instantiate", "initialise", "step (1000 x 0.001 s)",
                           "terminate", "free", "process exit", "reset", "state save/restore",
                           "slot Controller"]
-    assert all(result == "pass" for result, _ in rows.values()), out
-    assert rows["process exit"][1].startswith("exit code 0")
+    assert not_passed(rows) == [], out
     assert rows["slot Controller"][1] == "11 inputs and 6 outputs connect by name, unit"
-    assert out.rstrip().endswith("all 10 checks passed") and "Traceback" not in out + err
+    assert "Traceback" not in out + err
+    if rows["process exit"][0] == "pass":
+        assert status == 0, out + err
+        assert rows["process exit"][1].startswith("exit code 0")
+        assert out.rstrip().endswith("all 10 checks passed")
+    else:  # the pythonfmu crash at exit (see PYTHONFMU_EXIT_CRASH_POSSIBLE): reported, exit status 1
+        assert status == 1 and out.rstrip().endswith("1 of 10 checks FAILED: process exit")
 
 
 def test_a_refused_initialisation_fails_with_the_fmu_s_message(tmp_path):
@@ -116,7 +135,7 @@ def test_a_refused_initialisation_fails_with_the_fmu_s_message(tmp_path):
     assert rows["instantiate"][0] == "pass"
     assert rows["initialise"][0] == "FAIL" and "gain = -1.0 is outside the allowed range" in rows["initialise"][1]
     assert rows["step (1000 x 0.001 s)"][0] == rows["terminate"][0] == "not run"
-    assert rows["free"][0] == "pass" and rows["process exit"][0] == "pass"  # freed after the failure
+    assert rows["free"][0] == "pass" and "process exit" not in not_passed(rows)  # freed after the failure
     assert rows["reset"][0] == "FAIL"
     assert rows["state save/restore"][0] == "n/a"  # not declared: optional in FMI 2.0, not a failure
     assert "checks FAILED" in out and "Traceback" not in out + err
@@ -152,7 +171,7 @@ def test_variables_that_do_not_fit_the_slot_fail_it_and_only_it(tmp_path):
     following = out[out.index("slot Controller"):]  # one problem per line
     assert "nothing in slot Controller feeds (they would stay at their start values): q_measured;" in following
     assert "elevator_cmd has unit 'rad/s', the slot needs 'rad' (-> Actuators.elevator_cmd)" in following
-    assert [c for c, (r, _) in rows.items() if r != "pass"] == ["slot Controller"]
+    assert not_passed(rows) == ["slot Controller"]
 
     sensors = _edited_copy(built_fmu("Sensors"), tmp_path, lambda text: text.replace(
         'name="angular_rate_y_measured"', 'name="gyro_y"'))
@@ -160,7 +179,7 @@ def test_variables_that_do_not_fit_the_slot_fail_it_and_only_it(tmp_path):
     assert status == 1
     assert rows["slot Sensors"] == ("FAIL", "missing output angular_rate_y_measured [rad/s] "
                                             "(-> Controller.pitch_rate_measured)")
-    assert [c for c, (r, _) in rows.items() if r != "pass"] == ["slot Sensors"]
+    assert not_passed(rows) == ["slot Sensors"]
 
 
 @pytest.mark.parametrize("args, message", [
