@@ -71,19 +71,8 @@ class CrashAtExit(Fmi2Slave):
 '''
 
 
-# pythonfmu 0.7.0 can corrupt the heap when a host that does not work around it exits (issue 15,
-# docs/pythonfmu.md): measured with today's FMUs, 1 in 25 plain-host children of the Sensors FMU
-# died of SIGABRT ("corrupted double-linked list") after freeing it. check-fmu rightly reports that
-# as a failure; on the suite's own FMUs these tests accept that one failure, in the process exit
-# row only, while this is True. Set it to False when the fix of issue 15 is merged.
-PYTHONFMU_EXIT_CRASH_POSSIBLE = True
-
-
 def not_passed(rows: dict[str, tuple[str, str]]) -> list[str]:
-    """The rows that did not pass, less a process exit that died of the pythonfmu crash above."""
-    known = re.compile(r"died of SIG(ABRT|SEGV)")
-    return [c for c, (result, detail) in rows.items() if result != "pass"
-            and not (PYTHONFMU_EXIT_CRASH_POSSIBLE and c == "process exit" and known.search(detail))]
+    return [c for c, (result, _) in rows.items() if result != "pass"]
 
 
 def check_fmu(*args: str) -> tuple[int, str, str, dict[str, tuple[str, str]]]:
@@ -120,12 +109,9 @@ def test_the_suite_controller_passes_every_check_in_its_slot():
     assert not_passed(rows) == [], out
     assert rows["slot Controller"][1] == "11 inputs and 6 outputs connect by name, unit"
     assert "Traceback" not in out + err
-    if rows["process exit"][0] == "pass":
-        assert status == 0, out + err
-        assert rows["process exit"][1].startswith("exit code 0")
-        assert out.rstrip().endswith("all 10 checks passed")
-    else:  # the pythonfmu crash at exit (see PYTHONFMU_EXIT_CRASH_POSSIBLE): reported, exit status 1
-        assert status == 1 and out.rstrip().endswith("1 of 10 checks FAILED: process exit")
+    assert status == 0, out + err
+    assert rows["process exit"][1].startswith("exit code 0")
+    assert out.rstrip().endswith("all 10 checks passed")
 
 
 def test_a_refused_initialisation_fails_with_the_fmu_s_message(tmp_path):
