@@ -186,3 +186,20 @@ print("ok")
     assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr[-2000:]
     assert FMU2Slave  # the same class the script used
     shutil.rmtree(folder)
+
+
+def test_a_value_reference_that_is_not_real_fails_get_and_set_real_with_fmi2error():
+    """The bridge's direct fmi2GetReal/fmi2SetReal path covers exactly the Real variables; any other
+    reference goes to the slave's own get_real/set_real, which refuses it by name."""
+    fmu = built_fmu("Sensors")
+    md = read_model_description(str(fmu))
+    seed = next(v for v in md.modelVariables if v.name == "seed")  # an Integer parameter
+    beyond = max(v.valueReference for v in md.modelVariables) + 1
+    with FmuInstance(fmu) as instance:
+        instance.initialize()
+        for vr in (seed.valueReference, beyond):
+            with pytest.raises(FmuError, match=rf"valueReference={vr} is not of type Real"):
+                instance._call(instance.slave.getReal, [vr])
+            with pytest.raises(FmuError, match=rf"valueReference={vr} is not of type Real"):
+                instance._call(instance.slave.setReal, [vr], [1.0])
+        instance.step(1e-3)  # the instance is whole after the refused calls

@@ -111,7 +111,8 @@ class SuiteSlave(Fmi2Slave):
         if kind is Real:
             self._real_names[variable.value_reference] = name
 
-    # -- fast Real access (called by the FMI binary for every fmi2GetReal/fmi2SetReal) ----------
+    # -- fast Real access: called by pythonfmu's library for every fmi2GetReal/fmi2SetReal; the
+    # f16sim library reads and writes the attributes named in `_real_names` itself (fmus/export) --
     def get_real(self, vrs):
         values, names = self.__dict__, self._real_names  # variables are plain instance attributes
         try:

@@ -21,6 +21,9 @@
  *   only with loggingOn (and, if fmi2SetDebugLogging named categories, only those).
  * - The module is imported once and its class taken from it; its file is not executed again and
  *   no reference the bridge does not own is released.
+ * - fmi2GetReal/fmi2SetReal read and write the slave's attributes directly when it publishes
+ *   which attribute each Real value reference is (`_real_names`, fmus/common/fmi_frame.py): the
+ *   same getattr/setattr its get_real/set_real would do, without a Python call per FMI call.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -54,6 +57,8 @@ typedef struct {
     PyObject* slave;
     PyObject* log_queue;
     PyObject* strings;  /* the bytes behind the last fmi2GetString answer */
+    PyObject** real_names;  /* value reference -> attribute name (new references), or NULL */
+    size_t n_real_names;
     double last_successful_time;
     int wants_to_terminate;
 } Instance;
@@ -193,6 +198,62 @@ static int start_python(const char* executable, char* error, size_t error_size)
 
 /* ---- instances ------------------------------------------------------------------------------- */
 
+static void clear_real_names(Instance* inst)
+{
+    for (size_t i = 0; i < inst->n_real_names; i++) Py_XDECREF(inst->real_names[i]);
+    free(inst->real_names);
+    inst->real_names = NULL;
+    inst->n_real_names = 0;
+}
+
+/* The table behind the direct fmi2GetReal/fmi2SetReal path, from the slave's `_real_names` dict
+ * {value reference: attribute name}; none (the Python methods are called) if it has no such dict. */
+static void take_real_names(Instance* inst)
+{
+    clear_real_names(inst);
+    PyObject* names = PyObject_GetAttrString(inst->slave, "_real_names");
+    if (names == NULL || !PyDict_Check(names)) {
+        Py_XDECREF(names);
+        PyErr_Clear();
+        return;
+    }
+    PyObject *key, *value;
+    Py_ssize_t pos = 0;
+    size_t size = 0;
+    while (PyDict_Next(names, &pos, &key, &value)) {
+        long vr = PyLong_AsLong(key);
+        if (vr < 0 || !PyUnicode_Check(value)) { /* not the table we expect: no direct path */
+            Py_DECREF(names);
+            PyErr_Clear();
+            return;
+        }
+        if ((size_t)vr + 1 > size) size = (size_t)vr + 1;
+    }
+    inst->real_names = calloc(size ? size : 1, sizeof(PyObject*));
+    if (inst->real_names != NULL) {
+        inst->n_real_names = size;
+        pos = 0;
+        while (PyDict_Next(names, &pos, &key, &value)) {
+            Py_INCREF(value);
+            inst->real_names[PyLong_AsLong(key)] = value;
+        }
+    }
+    Py_DECREF(names);
+}
+
+/* The attribute of a Real value reference, or NULL if the direct path does not cover it. */
+static PyObject* real_name(const Instance* inst, fmi2ValueReference vr)
+{
+    return vr < inst->n_real_names ? inst->real_names[vr] : NULL;
+}
+
+static int direct_real_access(const Instance* inst, const fmi2ValueReference vr[], size_t n)
+{
+    for (size_t i = 0; i < n; i++)
+        if (real_name(inst, vr[i]) == NULL) return 0;
+    return 1;
+}
+
 static int create_slave(Instance* inst)
 {
     PyObject* args = PyTuple_New(0);
@@ -213,6 +274,7 @@ static int create_slave(Instance* inst)
     inst->log_queue = queue;
     inst->last_successful_time = 0.0;
     inst->wants_to_terminate = 0;
+    take_real_names(inst);
     return 1;
 }
 
@@ -362,6 +424,7 @@ static void free_instance(fmi2Component c)
     Instance* inst = (Instance*)c;
     if (!python_gone()) {
         PyGILState_STATE gil = PyGILState_Ensure();
+        clear_real_names(inst);
         Py_XDECREF(inst->strings);
         Py_XDECREF(inst->log_queue);
         Py_XDECREF(inst->slave);
@@ -518,7 +581,23 @@ static PyObject* get_values(Instance* inst, const char* getter, const fmi2ValueR
         Py_XDECREF(values);                                                                        \
         END                                                                                        \
     }
-DEFINE_GETTER(get_real, fmi2Real, "get_real", PyFloat_AsDouble(item))
+DEFINE_GETTER(get_real_by_method, fmi2Real, "get_real", PyFloat_AsDouble(item))
+
+static fmi2Status get_real(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[])
+{
+    Instance* inst = (Instance*)c;
+    if (python_gone() || !direct_real_access(inst, vr, n)) return get_real_by_method(c, vr, n, v);
+    PyGILState_STATE gil = PyGILState_Ensure();
+    fmi2Status status = fmi2OK;
+    for (size_t i = 0; i < n && status == fmi2OK; i++) {
+        PyObject* value = PyObject_GetAttr(inst->slave, real_name(inst, vr[i]));
+        v[i] = value ? PyFloat_AsDouble(value) : 0.0;  /* float(value), as get_real does */
+        Py_XDECREF(value);
+        if (value == NULL || PyErr_Occurred()) status = fail(inst, "fmi2GetReal", "");
+    }
+    PyGILState_Release(gil);
+    return status;
+}
 DEFINE_GETTER(get_integer, fmi2Integer, "get_integer", (fmi2Integer)PyLong_AsLong(item))
 DEFINE_GETTER(get_boolean, fmi2Boolean, "get_boolean", PyObject_IsTrue(item) == 1 ? fmi2True : fmi2False)
 
@@ -570,7 +649,23 @@ static fmi2Status get_string(fmi2Component c, const fmi2ValueReference vr[], siz
         Py_XDECREF(values);                                                                        \
         END                                                                                        \
     }
-DEFINE_SETTER(set_real, fmi2Real, "set_real", PyFloat_FromDouble(v[i]))
+DEFINE_SETTER(set_real_by_method, fmi2Real, "set_real", PyFloat_FromDouble(v[i]))
+
+static fmi2Status set_real(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[])
+{
+    Instance* inst = (Instance*)c;
+    if (python_gone() || !direct_real_access(inst, vr, n)) return set_real_by_method(c, vr, n, v);
+    PyGILState_STATE gil = PyGILState_Ensure();
+    fmi2Status status = fmi2OK;
+    for (size_t i = 0; i < n && status == fmi2OK; i++) {
+        PyObject* value = PyFloat_FromDouble(v[i]);
+        if (value == NULL || PyObject_SetAttr(inst->slave, real_name(inst, vr[i]), value) != 0)
+            status = fail(inst, "fmi2SetReal", "");
+        Py_XDECREF(value);
+    }
+    PyGILState_Release(gil);
+    return status;
+}
 DEFINE_SETTER(set_integer, fmi2Integer, "set_integer", PyLong_FromLong(v[i]))
 DEFINE_SETTER(set_boolean, fmi2Boolean, "set_boolean", PyBool_FromLong(v[i]))
 DEFINE_SETTER(set_string, fmi2String, "set_string", PyUnicode_FromString(v[i] ? v[i] : ""))
