@@ -13,8 +13,8 @@ The pieces, in the order a run meets them (docs/campaign.md):
   runs, or the other dispersions declared;
 - the worker side (`run_one`): a per-process cache, keyed by FMU source digest, of built FMU paths
   and FMI instances, reused across runs with fmi2Reset (simulate(..., instances=...)); a Dask
-  WorkerPlugin closes them when the worker stops, so worker processes exit cleanly (the pythonfmu
-  exit defect, docs/pythonfmu.md item 8);
+  WorkerPlugin closes them when the worker stops (fmi2FreeInstance for every instance, as a
+  host should);
 - the client side (`run_campaign`): a Dask LocalCluster (one single-threaded process per core),
   an existing scheduler, or the serial path (same run function, no Dask); results are written as
   runs complete (`CampaignWriter`), so an interrupted campaign keeps its finished runs.
@@ -424,8 +424,8 @@ except ImportError:  # pragma: no cover - distributed is a dependency; the seria
 
 
 class InstanceCachePlugin(WorkerPlugin):
-    """Closes the worker's cached FMU instances when the worker stops (fmi2FreeInstance and the
-    pythonfmu state release while Python is alive: a clean exit, docs/pythonfmu.md item 8)."""
+    """Closes the worker's cached FMU instances when the worker stops (fmi2FreeInstance while
+    Python is alive, as a host should)."""
 
     name = "f16sim-campaign-instances"
     # Registering it again (every campaign on the same cluster) must not replace it: a replaced

@@ -12,8 +12,8 @@ Rows of the report, in order:
 - process exit: that child's own exit after freeing the FMU, by the interpreter's normal exit
   (no os._exit): exit code 0, or the code or signal it died of. A crash at exit is a failure: a
   host (a tool, a batch job) that loads the FMU would die the same way. Such crashes can be
-  intermittent (pythonfmu 0.7.0 corrupts the heap at exit in a few per cent of processes that do
-  not work around it, docs/pythonfmu.md): one run of this row is a sample, not a proof.
+  intermittent (pythonfmu 0.7.0's own export library corrupted the heap at exit in a few per cent
+  of processes, docs/pythonfmu.md): one run of this row is a sample, not a proof.
 - reset and FMU state save/restore: f16sim.orchestrator.testing's assert_reset_reruns and
   assert_state_round_trip with every Real input varied (exciting_inputs), in a second child, so
   that a crash there cannot take the report with it. State save/restore is "n/a" for an FMU that
