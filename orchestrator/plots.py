@@ -1,13 +1,19 @@
 """PNG plots of a run: the document's figures 6-10 and overview sheets.
 
     fig06_alpha.png, fig07_yaw_rate.png, fig08_pitch_rate.png, fig09_body_w.png, fig10_altitude.png
-    states.png       the document's 22 states
-    actuators.png    commands vs achieved positions
-    turbulence.png   turbulence velocities and gust rates
-    sensors.png      IMU readings vs truth
+    states.png       the document's 22 states, each titled with its quantity and unit
+    actuators.png    per channel: the command the actuator received (dashed, on top) and the position
+                     over the whole run, a zoom on the manoeuvre (or on the largest tracking error),
+                     and the tracking error position - command, where lag and overshoot show. In
+                     closed loop the command is the controller's output; for aircraft = "nasa_f16"
+                     the throttle and the engine thrust replace the unused thrust channel.
+    turbulence.png   turbulence velocities and gust rates (says so when turbulence is off)
+    sensors.png      IMU readings with the truth drawn on top, and measured - truth with the bias
     controller.png   closed loop (a controller with the example's outputs): reference vs response,
                      controller commands vs actuator positions
-Angles are drawn in deg (the unit users read), everything else in SI.
+Angles are drawn in deg (the unit users read), everything else in SI. Lines longer than a panel
+has pixels are drawn as their min/max envelope (`envelope`): the same picture, no peak lost, and
+a fraction of the drawing time.
 """
 from __future__ import annotations
 
@@ -21,6 +27,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 RAD_UNITS = {"rad": "deg", "rad/s": "deg/s"}
+DPI = 110
+# Envelope buckets per line: a 4.2-inch panel at 110 dpi is about 400 pixels wide, so 1000
+# buckets (2000 points, min and max of each) leave more than two points per pixel column.
+ENVELOPE_BUCKETS = 1000
 
 DOCUMENT_FIGURES = [  # (file, signal, title) as the document's section 12
     ("fig06_alpha.png", "Airframe.alpha", "Angle of attack (document fig. 6)"),
@@ -29,9 +39,23 @@ DOCUMENT_FIGURES = [  # (file, signal, title) as the document's section 12
     ("fig09_body_w.png", "Airframe.w", "Body velocity w (document fig. 9)"),
     ("fig10_altitude.png", "Airframe.altitude", "Altitude h (document fig. 10)"),
 ]
-STATES = ["airspeed", "alpha", "beta", "flight_path_angle", "velocity_bank_angle", "course_angle",
-          "p", "q", "r", "phi", "theta", "psi", "q0", "q1", "q2", "q3", "x_N", "y_E", "z_D", "u", "v", "w"]
-CHANNELS = ["aileron", "elevator", "rudder", "nozzle_yaw", "nozzle_pitch", "thrust"]
+STATES = {  # the document's 22 states (Airframe outputs) -> the quantity as users name it
+    "airspeed": "airspeed V", "alpha": "angle of attack α", "beta": "sideslip β",
+    "flight_path_angle": "flight-path angle γ", "velocity_bank_angle": "velocity bank angle μ",
+    "course_angle": "course angle χ", "p": "roll rate p", "q": "pitch rate q", "r": "yaw rate r",
+    "phi": "bank angle φ", "theta": "pitch attitude θ", "psi": "heading ψ",
+    "q0": "quaternion q0", "q1": "quaternion q1", "q2": "quaternion q2", "q3": "quaternion q3",
+    "x_N": "north position x_N", "y_E": "east position y_E", "z_D": "down position z_D",
+    "u": "body velocity u", "v": "body velocity v", "w": "body velocity w",
+}
+QUANTITIES = {**{f"Airframe.{k}": v for k, v in STATES.items()},
+              "Airframe.altitude": "altitude h"}
+CHANNELS = {"aileron": "aileron δa", "elevator": "elevator δe", "rudder": "rudder δr",
+            "nozzle_yaw": "nozzle yaw δy", "nozzle_pitch": "nozzle pitch δp", "thrust": "thrust T"}
+COMMAND_STYLE = dict(color="black", linestyle="--", linewidth=1.1, zorder=3)  # on top of the position
+POSITION_STYLE = dict(color="tab:orange", linewidth=1.8, zorder=2)
+TRUTH_STYLE = dict(color="black", linewidth=0.8, zorder=3)  # thin and dark, over the noisy reading
+MEASURED_STYLE = dict(color="tab:blue", linewidth=1.0, alpha=0.6, zorder=2)
 
 
 def _display(values: np.ndarray, unit: str) -> tuple[np.ndarray, str]:
@@ -40,77 +64,291 @@ def _display(values: np.ndarray, unit: str) -> tuple[np.ndarray, str]:
     return values, unit
 
 
-def _panel(ax, time, signals, units, names, labels=None, title=None):
-    drawn = False
-    for name, label in zip(names, labels or names):
-        if name in signals:
-            values, unit = _display(signals[name], units.get(name, ""))
-            ax.plot(time, values, label=label, linewidth=1.0)
-            ax.set_ylabel(unit)
-            drawn = True
-    ax.set_title(title or ", ".join(n.split(".", 1)[-1] for n in names), fontsize=9)
-    ax.grid(True, alpha=0.3)
-    if drawn and len(names) > 1:
-        ax.legend(fontsize=7)
-    return drawn
+def axis_label(quantity: str, unit: str) -> str:
+    """'angle of attack α (deg)'; a dimensionless quantity reads '(-)', never '(1)'."""
+    return f"{quantity} ({'-' if unit in ('', '1') else unit})"
 
 
-def _sheet(path: Path, time, signals, units, groups, title, columns=3) -> bool:
+def envelope(time: np.ndarray, values: np.ndarray, buckets: int = ENVELOPE_BUCKETS
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """The line as drawn at screen resolution: per time bucket its minimum and maximum, in time order.
+
+    Every extreme of the signal is kept (a peak between two pixels still reaches its height);
+    lines of at most 2 x buckets points are returned unchanged.
+    """
+    n = len(values)
+    if n <= 2 * buckets:
+        return time, values
+    size = n // buckets
+    whole = size * buckets
+    blocks = values[:whole].reshape(buckets, size)
+    lo, hi = blocks.argmin(axis=1), blocks.argmax(axis=1)
+    first, second = np.minimum(lo, hi), np.maximum(lo, hi)
+    starts = np.arange(buckets) * size
+    index = np.column_stack([starts + first, starts + second]).ravel()
+    index = np.concatenate([index, np.arange(whole, n)])  # the remainder, as it is
+    return time[index], values[index]
+
+
+def _line(ax, time, values, **style):
+    return ax.plot(*envelope(time, values), **style)[0]
+
+
+def _signal(signals, units, name):
+    """(values in display units, display unit) of a recorded signal."""
+    return _display(signals[name], units.get(name, ""))
+
+
+def _is_constant(values: np.ndarray) -> bool:
+    return len(values) == 0 or bool(np.all(values == values[0]))
+
+
+def _label_bottom_panels(axes: np.ndarray, used: int) -> None:
+    """Time tick labels and "time (s)" under the last used panel of every column."""
+    rows, columns = axes.shape
+    for column in range(columns):
+        last = max((r for r in range(rows) if r * columns + column < used), default=None)
+        if last is not None:
+            axes[last, column].set_xlabel("time (s)")
+            axes[last, column].tick_params(labelbottom=True)
+
+
+def _grid(rows: int, columns: int, panel=(3.6, 1.6), left=0.8, right=0.25, top=0.75, bottom=0.75,
+          wspace=0.8, hspace=0.5, **shared):
+    """A figure of rows x columns panels placed in inches (panel size and margins). A fixed layout:
+    matplotlib's tight or constrained layout draws every figure once more just to measure it."""
+    width = left + right + columns * panel[0] + (columns - 1) * wspace
+    height = top + bottom + rows * panel[1] + (rows - 1) * hspace
+    fig, axes = plt.subplots(rows, columns, figsize=(width, height), squeeze=False, **shared)
+    fig.subplots_adjust(left=left / width, right=1 - right / width, bottom=bottom / height,
+                        top=1 - top / height, wspace=wspace / panel[0], hspace=hspace / panel[1])
+    return fig, axes
+
+
+def _title(fig, text: str, fontsize: float = 12) -> None:
+    """The figure's title in its top margin, 0.1 inch from the edge whatever the figure's height."""
+    fig.suptitle(text, y=1 - 0.1 / fig.get_figheight(), va="top", fontsize=fontsize)
+
+
+def _legend(fig, lines: dict) -> None:
+    """One legend for the figure, under the panels, never on the data."""
+    fig.legend(lines.values(), lines.keys(), loc="lower center", ncols=len(lines), fontsize=8,
+               frameon=False)
+
+
+def _save(fig, path: Path) -> None:
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+
+
+def _sheet(path: Path, time, signals, units, groups, title, columns=3, note="") -> bool:
+    """A grid of panels; groups: (signal names, legend labels or None, quantity)."""
     groups = [g for g in groups if any(n in signals for n in g[0])]
     if not groups:
         return False
     rows = math.ceil(len(groups) / columns)
-    fig, axes = plt.subplots(rows, columns, figsize=(4.2 * columns, 2.4 * rows), sharex=True,
-                             squeeze=False)
-    for ax, (names, labels, sub) in zip(axes.flat, groups):
-        _panel(ax, time, signals, units, names, labels, sub)
+    legend = {}
+    fig, axes = _grid(rows, columns, top=0.6, bottom=0.75 if any(g[1] for g in groups) else 0.5,
+                      sharex=True)
+    for ax, (names, labels, quantity) in zip(axes.flat, groups):
+        unit = ""
+        for i, name in enumerate(n for n in names if n in signals):
+            values, unit = _signal(signals, units, name)
+            style = [COMMAND_STYLE, POSITION_STYLE][i % 2] if labels else dict(linewidth=1.0)
+            line = _line(ax, time, values, **style)
+            if labels:
+                legend.setdefault(labels[names.index(name)], line)
+        ax.set_title(axis_label(quantity, unit), fontsize=9)
+        ax.grid(True, alpha=0.3)
+        if note:
+            ax.text(0.5, 0.75, note, transform=ax.transAxes, ha="center", va="center", fontsize=11,
+                    color="tab:red", bbox=dict(facecolor="white", edgecolor="tab:red"))
     for ax in list(axes.flat)[len(groups):]:
         ax.set_visible(False)
+    _label_bottom_panels(axes, len(groups))
+    if legend:  # one legend for the sheet, outside the data
+        _legend(fig, legend)
+    _title(fig, title)
+    _save(fig, path)
+    return True
+
+
+def _manoeuvre_window(time, commands: list[np.ndarray], errors: list[np.ndarray]) -> tuple[float, float]:
+    """The time window the zoom panels show: where the commands change, when that is a short part
+    of the run (a doublet, a step); else 2 s around the largest tracking error (closed loop)."""
+    span = time[-1] - time[0]
+    changes = [time[1:][np.diff(c) != 0] for c in commands]
+    changes = np.concatenate(changes) if changes else np.array([])
+    if len(changes) and changes.max() - changes.min() < 0.5 * span:
+        first, last = changes.min(), changes.max()
+        width = last - first
+        return max(time[0], first - 0.2 * width - 0.2), min(time[-1], last + 0.5 * width + 0.8)
+    relative = [np.abs(e) / (np.abs(e).max() or 1.0) for e in errors]
+    peak = time[int(np.argmax(np.max(relative, axis=0)))] if relative else time[0]
+    start = min(max(time[0], peak - 1.0), max(time[0], time[-1] - 2.0))
+    return start, min(time[-1], start + 2.0)
+
+
+def _actuators(path: Path, time, signals, units, title: str, aircraft: str) -> bool:
+    """Commands vs positions per channel: the whole run, a zoom, the tracking error."""
+    controller = next((n.split(".", 1)[0] for n in signals if n.endswith(".elevator_cmd")
+                       and not n.startswith("Actuators.")), None)
+    source = (f"command: the controller's output {controller}.<channel>_cmd (closed loop)" if controller
+              else "command: the pilot's, Commands.<channel>")
+    rows, constant, command_names = [], [], {}
+    engine = aircraft == "nasa_f16" and "Commands.throttle" in signals and "Airframe.thrust_force_x" in signals
+    for channel, quantity in CHANNELS.items():
+        if channel == "thrust" and aircraft == "nasa_f16":
+            continue  # NASA's engine takes the throttle; the thrust channel is not flown
+        command_name = command_names[channel] = (f"{controller}.{channel}_cmd" if controller
+                                                 else f"Commands.{channel}")
+        position_name = f"Actuators.{channel}"
+        if command_name not in signals or position_name not in signals:
+            continue
+        command, unit = _signal(signals, units, command_name)
+        position, _ = _signal(signals, units, position_name)
+        held = _is_constant(command) and _is_constant(position)
+        (constant if held else rows).append((channel, quantity, unit, command, position))
+    if not rows and not engine:  # nothing moves: one panel per held channel, no zoom
+        return _sheet(path, time, signals, units,
+                      [([command_names[c], f"Actuators.{c}"], ["command", "position"], CHANNELS[c])
+                       for c, *_ in constant],
+                      f"Commands vs actuator positions: every channel held constant  {title}")
+    window = _manoeuvre_window(time, [r[3] for r in rows], [r[4] - r[3] for r in rows])
+    count = len(rows) + engine
+    fig, axes = _grid(count, 3, left=0.9, wspace=0.95, hspace=0.4, top=0.85 if constant else 0.65)
+    for r in range(len(rows)):  # the channels: column 0 the whole run, columns 1 and 2 the zoom
+        for column, leader in ((0, axes[0, 0]), (1, axes[0, 1]), (2, axes[0, 1])):
+            if axes[r, column] is not leader:
+                axes[r, column].sharex(leader)
+    lines = {}
+    for ax_row, (_, quantity, unit, command, position) in zip(axes, rows):
+        for ax in ax_row[:2]:
+            lines["position"] = _line(ax, time, position, **POSITION_STYLE)
+            lines[source] = _line(ax, time, command, **COMMAND_STYLE)
+        error = position - command
+        _line(ax_row[2], time, error, color="tab:red", linewidth=1.0)
+        inside = (time >= window[0]) & (time <= window[1])
+        for ax, shown in ((ax_row[1], np.concatenate([command[inside], position[inside]])),
+                          (ax_row[2], error[inside])):
+            if len(shown):  # y limits of what the zoom shows, not of the whole run
+                pad = 0.08 * (shown.max() - shown.min()) or 0.5
+                ax.set_ylim(shown.min() - pad, shown.max() + pad)
+        ax_row[2].axhline(0.0, color="black", linewidth=0.6)
+        ax_row[0].set_ylabel(axis_label(quantity, unit), fontsize=9)
+        ax_row[2].set_ylabel(axis_label("position - command", unit), fontsize=9)
+    if engine:
+        ax_row = axes[-1]
+        throttle = 100 * signals["Commands.throttle"]
+        thrust = np.sqrt(sum(signals[f"Airframe.thrust_force_{a}"] ** 2 for a in "xyz")) / 1e3
+        _line(ax_row[0], time, throttle, **COMMAND_STYLE)
+        ax_row[0].set_ylabel(axis_label("throttle command", "%"), fontsize=9)
+        _line(ax_row[1], time, thrust, color="tab:green", linewidth=1.4)
+        ax_row[1].set_ylabel(axis_label("engine thrust |T|", "kN"), fontsize=9)
+        ax_row[2].set_visible(False)
+    for ax in axes.flat:
+        ax.grid(True, alpha=0.3)
+    axes[0, 0].set_title("whole run", fontsize=9)
+    axes[0, 1].set_title(f"zoom {window[0]:.2f}-{window[1]:.2f} s", fontsize=9)
+    axes[0, 2].set_title("tracking error in the zoom: lag, overshoot, rate limit", fontsize=9)
+    if rows:
+        axes[0, 1].set_xlim(*window)
     for ax in axes[-1]:
         ax.set_xlabel("time (s)")
-    fig.suptitle(title)
-    fig.tight_layout(rect=(0, 0, 1, 0.97))  # leave room for the title
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    if engine:
+        axes[-1, 1].set_xlim(time[0], time[-1])  # the engine row: the whole run
+        if rows:
+            axes[-2, 2].set_xlabel("time (s)")
+    _legend(fig, lines)
+    _title(fig, f"Commands vs actuator positions  {title}"
+                 + ("\nheld constant: " + ", ".join(f"{channel} {position[0]:.6g} {unit}"
+                                                     for channel, _, unit, _, position in constant)
+                    if constant else ""), fontsize=11)
+    _save(fig, path)
+    return True
+
+
+def _sensors(path: Path, time, signals, units, title: str) -> bool:
+    """Each IMU axis: the reading with the truth on top; below, measured - truth with the true bias."""
+    axes_spec = ([(f"Airframe.specific_force_{a}", f"Sensors.specific_force_{a}_measured",
+                   f"Sensors.accel_bias_{a}_truth", f"specific force f_{a}") for a in "xyz"]
+                 + [(f"Airframe.{r}", f"Sensors.angular_rate_{a}_measured", f"Sensors.gyro_bias_{a}_truth",
+                     f"angular rate ω_{a} ({r})") for r, a in zip("pqr", "xyz")])
+    present = [s for s in axes_spec if s[0] in signals and s[1] in signals]
+    if not present:
+        return False
+    groups = [present[:3], present[3:]]
+    groups = [g for g in groups if g]
+    fig, axes = _grid(2 * len(groups), 3, top=0.6, sharex=True)
+    legend = {}
+    for g, group in enumerate(groups):
+        for column, (truth_name, measured_name, bias_name, quantity) in enumerate(group):
+            top, bottom = axes[2 * g, column], axes[2 * g + 1, column]
+            truth, unit = _signal(signals, units, truth_name)
+            measured, _ = _signal(signals, units, measured_name)
+            legend["measured"] = _line(top, time, measured, **MEASURED_STYLE)
+            legend["truth"] = _line(top, time, truth, **TRUTH_STYLE)
+            top.set_title(axis_label(quantity, unit), fontsize=9)
+            legend["measured - truth"] = _line(bottom, time, measured - truth, color="tab:red",
+                                               linewidth=0.8, alpha=0.7)
+            if bias_name in signals:
+                legend["bias (truth)"] = _line(bottom, time, _signal(signals, units, bias_name)[0],
+                                               color="black", linestyle="--", linewidth=1.1, zorder=3)
+            bottom.set_title(axis_label(f"{quantity}: measured - truth", unit), fontsize=9)
+        for column in range(len(group), 3):
+            axes[2 * g, column].set_visible(False)
+            axes[2 * g + 1, column].set_visible(False)
+    for ax in axes.flat:
+        ax.grid(True, alpha=0.3)
+    _label_bottom_panels(axes, axes.size)
+    _legend(fig, legend)
+    _title(fig, f"IMU readings vs truth  {title}")
+    _save(fig, path)
     return True
 
 
 def write_plots(folder: Path, time: np.ndarray, signals: dict[str, np.ndarray],
-                units: dict[str, str], title: str = "") -> list[Path]:
-    """Draw every plot whose signals the run recorded; return the files written."""
+                units: dict[str, str], title: str = "", aircraft: str = "document") -> list[Path]:
+    """Draw every plot whose signals the run recorded; return the files written.
+
+    `title` names the run (the scenario's name); `aircraft` is the Airframe's data set, which
+    decides whether the engine is the thrust channel ("document") or the throttle ("nasa_f16").
+    """
     folder = Path(folder)
     written = []
     for file, name, caption in DOCUMENT_FIGURES:
         if name in signals:
-            fig, ax = plt.subplots(figsize=(7, 3.5))
-            _panel(ax, time, signals, units, [name], title=f"{caption}  {title}")
+            fig, ((ax,),) = _grid(1, 1, panel=(6.0, 2.6), left=0.85, top=0.35, bottom=0.55)
+            values, unit = _signal(signals, units, name)
+            _line(ax, time, values, linewidth=1.0)
+            ax.set_title(f"{caption}  {title}", fontsize=9)
+            ax.set_ylabel(axis_label(QUANTITIES[name], unit))
             ax.set_xlabel("time (s)")
-            fig.tight_layout()
-            fig.savefig(folder / file, dpi=110)
-            plt.close(fig)
+            ax.grid(True, alpha=0.3)
+            _save(fig, folder / file)
             written.append(folder / file)
-    sheets = {
-        "states.png": ([([f"Airframe.{s}"], None, s) for s in STATES], "The 22 states"),
-        "actuators.png": ([([f"Commands.{c}", f"Actuators.{c}"], ["command", "position"], c)
-                           for c in CHANNELS], "Commands vs actuator positions"),
-        "turbulence.png": ([([f"Environment.turbulence_{a}"], None, f"turbulence {a}") for a in "uvw"]
-                           + [([f"Environment.gust_{a}"], None, f"gust {a}") for a in "pqr"],
-                           "Turbulence (body axes)"),
-        "sensors.png": ([([f"Airframe.specific_force_{a}", f"Sensors.specific_force_{a}_measured"],
-                          ["truth", "measured"], f"specific force {a}") for a in "xyz"]
-                        + [([f"Airframe.{r}", f"Sensors.angular_rate_{a}_measured"],
-                            ["truth", "measured"], f"rate {a} ({r})") for r, a in zip("pqr", "xyz")],
-                        "IMU readings vs truth"),
-    }
+    if _sheet(folder / "states.png", time, signals, units,
+              [([f"Airframe.{s}"], None, quantity) for s, quantity in STATES.items()],
+              f"The 22 states  {title}"):
+        written.append(folder / "states.png")
+    if _actuators(folder / "actuators.png", time, signals, units, title, aircraft):
+        written.append(folder / "actuators.png")
+    turbulence = ([f"Environment.turbulence_{a}" for a in "uvw"] + [f"Environment.gust_{a}" for a in "pqr"])
+    off = all(n not in signals or not np.any(signals[n]) for n in turbulence)
+    if _sheet(folder / "turbulence.png", time, signals, units,
+              [([f"Environment.turbulence_{a}"], None, f"turbulence velocity {a}_g") for a in "uvw"]
+              + [([f"Environment.gust_{a}"], None, f"gust rate {a}_g") for a in "pqr"],
+              ("Turbulence off: every component is zero" if off else "Turbulence (body axes)")
+              + f"  {title}", note="turbulence off" if off else ""):
+        written.append(folder / "turbulence.png")
+    if _sensors(folder / "sensors.png", time, signals, units, title):
+        written.append(folder / "sensors.png")
     for controller in sorted({n.split(".", 1)[0] for n in signals if n.endswith(".pitch_attitude_reference")}):
-        sheets["controller.png"] = (
-            [([f"{controller}.pitch_attitude_reference", "Airframe.theta"], ["reference", "response"],
-              "pitch attitude theta"),
-             ([f"{controller}.bank_angle_reference", "Airframe.phi"], ["reference", "response"],
-              "bank angle phi")]
-            + [([f"{controller}.{c}_cmd", f"Actuators.{c}"], ["command", "position"], c) for c in CHANNELS],
-            f"Closed loop ({controller}): reference vs response, commands vs positions")
-    for file, (groups, sheet_title) in sheets.items():
-        if _sheet(folder / file, time, signals, units, groups, f"{sheet_title}  {title}"):
-            written.append(folder / file)
+        if _sheet(folder / "controller.png", time, signals, units,
+                  [([f"{controller}.pitch_attitude_reference", "Airframe.theta"], ["reference", "response"],
+                    "pitch attitude θ"),
+                   ([f"{controller}.bank_angle_reference", "Airframe.phi"], ["reference", "response"],
+                    "bank angle φ")],
+                  f"Closed loop ({controller}): reference vs response  {title}", columns=2):
+            written.append(folder / "controller.png")
     return written

@@ -59,7 +59,8 @@ def run_scenario(which: str | Path | scenarios.Scenario, out: Path | None = None
             "machine": f"{platform.machine()} {platform.system()}, {platform.node()}"}
     write_run(folder, result, info)
     if plots:
-        write_plots(folder, result.time, result.signals, result.units, title=sc.name)
+        write_plots(folder, result.time, result.signals, result.units, title=sc.name,
+                    aircraft=sc.parameters["Airframe"].get("aircraft", "document"))
     return result, folder
 
 
