@@ -709,7 +709,7 @@ def run_campaign(which, *, runs: int | None = None, seed: int | None = None, wor
             from distributed import Client
 
             if client is None and scheduler is not None:
-                client = own_client = Client(scheduler)
+                client = own_client = connect(scheduler)
             elif client is None:
                 own_cluster = local_cluster(workers or os.cpu_count() or 1)
                 client = own_client = Client(own_cluster)
@@ -740,6 +740,27 @@ def run_campaign(which, *, runs: int | None = None, seed: int | None = None, wor
         if own_cluster is not None:
             own_cluster.close()
     return CampaignResult(folder, [records[i] for i in sorted(records)], totals, interrupted, cluster)
+
+
+# How long a scheduler address may take to answer: a live scheduler answers in milliseconds, even
+# across a network; dask's default (30 s) only delays the message about a wrong address.
+SCHEDULER_CONNECT_TIMEOUT = 5.0  # s
+
+
+class SchedulerError(ConnectionError):
+    """No Dask scheduler answered at the address given (--scheduler)."""
+
+
+def connect(scheduler: str):
+    """A distributed.Client of the scheduler at `scheduler`; SchedulerError (one line) if none answers."""
+    from distributed import Client
+
+    try:
+        return Client(scheduler, timeout=SCHEDULER_CONNECT_TIMEOUT)
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        reason = " ".join(str(exc).split()) or type(exc).__name__
+        raise SchedulerError(f"--scheduler {scheduler}: no Dask scheduler answered within "
+                             f"{SCHEDULER_CONNECT_TIMEOUT:g} s ({reason[:160]})") from None
 
 
 def local_cluster(n_workers: int):

@@ -12,13 +12,20 @@
     f16sim export-ssp [SCENARIO] [--out FILE.ssp]                            SSP 1.0 archive
     f16sim campaign SCENARIO [--runs N] [--seed S] [--workers K] [--scheduler ADDRESS] [--serial]
                     [--format csv|parquet] [--out DIR] [--no-plots]          Monte Carlo on Dask
+    f16sim --version                                                         the suite's version
+
+An ordinary mistake (a bad scenario, an unknown FMU, a folder that is not a run, a path that
+cannot be written, an unreachable scheduler) is one line on stderr and a non-zero exit, never a
+traceback: 2 for what the command line or the scenario asked, 1 for a run that failed.
 """
 from __future__ import annotations
 
 import argparse
 import math
 import os
+import shutil
 import sys
+import textwrap
 from pathlib import Path
 
 from ..fmus import build
@@ -39,15 +46,21 @@ SUMMARY_SIGNALS = [  # (signal, label, to display, unit)
 def _run(args) -> int:
     from .master import StepFailure
     from .profiles import ScenarioError
+    from .results import OutputFolderError
     from .run import ProgressBar, run_scenario
 
     bar = ProgressBar(f"{args.scenario}", force=args.progress)
     try:
         result, folder = run_scenario(args.scenario, out=args.out, mode=args.mode,
-                                      build_dir=args.build_dir, plots=not args.no_plots, progress=bar)
+                                      build_dir=args.build_dir, plots=not args.no_plots, progress=bar,
+                                      log=lambda line: print(line, file=sys.stderr, flush=True))
     except ScenarioError as exc:
         bar.close()
         print(f"f16sim run: scenario refused: {exc}", file=sys.stderr)
+        return 2
+    except OutputFolderError as exc:
+        bar.close()
+        print(f"f16sim run: {exc}", file=sys.stderr)
         return 2
     except StepFailure as exc:  # refused at initialisation: nothing was recorded
         bar.close()
@@ -67,10 +80,15 @@ def _run(args) -> int:
 
 def _plot(args) -> int:
     from .plots import write_plots
-    from .results import read_timeseries
+    from .results import RunFolderError, read_run
 
-    time, signals, units = read_timeseries(args.folder)
-    for path in write_plots(args.folder, time, signals, units, title=Path(args.folder).name):
+    try:
+        run = read_run(args.folder)
+    except RunFolderError as exc:
+        print(f"f16sim plot: {exc}", file=sys.stderr)
+        return 2
+    for path in write_plots(args.folder, run.time, run.signals, run.units, title=run.scenario_name,
+                            aircraft=run.aircraft):
         print(path)
     return 0
 
@@ -78,9 +96,18 @@ def _plot(args) -> int:
 def _list(args) -> int:
     from . import scenario
 
-    for name in scenario.bundled():
+    names = scenario.bundled()
+    width = max(map(len, names))
+    indent = width + 12  # the name, two spaces, " 50.0 s", two spaces
+    columns = max(60, shutil.get_terminal_size((100, 24)).columns) - indent
+    for name in names:
         sc = scenario.load(name)
-        print(f"{name:28} {sc.duration:6.1f} s  {' '.join(sc.description.split())[:90]}")
+        # two lines at most, cut between words and said so; `f16sim run NAME` records it whole
+        lines = textwrap.wrap(" ".join(sc.description.split()), columns, max_lines=2,
+                              break_on_hyphens=False, placeholder=" ...") or [""]
+        print(f"{name:{width}}  {sc.duration:6.1f} s  {lines[0]}")
+        for line in lines[1:]:
+            print(" " * indent + line)
     return 0
 
 
@@ -88,6 +115,8 @@ def _describe(args) -> int:
     from fmpy import read_model_description
 
     names = args.names or list(build.FMU_FOLDERS)
+    if _unknown_fmus("describe", names):
+        return 2
     for name in names:
         md = read_model_description(str(build.build_fmu(name, args.build_dir).path))
         print(f"{name}: {md.description}")
@@ -99,6 +128,21 @@ def _describe(args) -> int:
             print(f"  {v.causality:9} {v.name:32} {v.type:7} {unit:8} start={v.start}{bounds}  {v.description}")
         print()
     return 0
+
+
+def _unknown_fmus(command: str, names: list[str]) -> bool:
+    """Say so (one line) and return True when a name is not one of the suite's FMUs."""
+    unknown = [n for n in names if n not in build.FMU_FOLDERS]
+    if unknown:
+        print(f"f16sim {command}: unknown FMU {', '.join(map(repr, unknown))}; the FMUs: "
+              f"{', '.join(build.FMU_FOLDERS)}", file=sys.stderr)
+    return bool(unknown)
+
+
+def _build_fmus(args) -> int:
+    if _unknown_fmus("build-fmus", args.names):
+        return 2
+    return build.main([*args.names, "--out", args.out] + (["--force"] if args.force else []))
 
 
 def _trim(args) -> int:
@@ -158,7 +202,7 @@ def _export_ssp(args) -> int:
 
 
 def _campaign(args) -> int:
-    from .campaign import run_campaign, summary
+    from .campaign import SchedulerError, run_campaign, summary
     from .profiles import ScenarioError
     from .run import ProgressBar
 
@@ -172,7 +216,7 @@ def _campaign(args) -> int:
         result = run_campaign(args.scenario, runs=args.runs, seed=args.seed, workers=args.workers,
                               scheduler=args.scheduler, serial=args.serial, fmt=args.format, out=args.out,
                               build_dir=args.build_dir, plots=not args.no_plots, progress=progress)
-    except ScenarioError as exc:
+    except (ScenarioError, SchedulerError) as exc:
         bar.close()
         print(f"f16sim campaign: {exc}", file=sys.stderr)
         return 2
@@ -208,6 +252,7 @@ def _add_trim_arguments(p, out_required: bool) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="f16sim", description="F-16 6-DOF co-simulation suite")
+    parser.add_argument("--version", action="version", version=f"f16sim {_version()}")
     commands = parser.add_subparsers(dest="command", required=True)
 
     p = commands.add_parser("run", help="fly a scenario (default: the document's set-up)")
@@ -221,7 +266,7 @@ def main(argv: list[str] | None = None) -> int:
     p.set_defaults(handler=_run)
 
     p = commands.add_parser("plot", help="draw the plots of a run folder")
-    p.add_argument("folder", type=Path)
+    p.add_argument("folder", type=Path, help="a folder `f16sim run` wrote (timeseries.csv and run.json)")
     p.set_defaults(handler=_plot)
 
     p = commands.add_parser("list-scenarios", help="list the bundled scenarios")
@@ -229,14 +274,15 @@ def main(argv: list[str] | None = None) -> int:
 
     p = commands.add_parser("describe", help="each FMU's variables, units and ranges")
     p.add_argument("names", nargs="*", help=f"FMUs (default all: {', '.join(build.FMU_FOLDERS)})")
-    p.add_argument("--build-dir", type=Path, default=build.DEFAULT_BUILD_DIR)
+    p.add_argument("--build-dir", type=Path, default=build.DEFAULT_BUILD_DIR,
+                   help="where FMUs are built (built first if their sources changed; default %(default)s)")
     p.set_defaults(handler=_describe)
 
     p = commands.add_parser("build-fmus", help="build every FMU into a build folder")
     p.add_argument("names", nargs="*", help=f"FMUs to build (default all: {', '.join(build.FMU_FOLDERS)})")
     p.add_argument("--out", default=str(build.DEFAULT_BUILD_DIR), help="output folder (default %(default)s)")
     p.add_argument("--force", action="store_true", help="rebuild even when up to date")
-    p.set_defaults(handler=lambda a: build.main([*a.names, "--out", a.out] + (["--force"] if a.force else [])))
+    p.set_defaults(handler=_build_fmus)
 
     p = commands.add_parser("trim", help="trim for a flight condition; print the trim and the modes")
     _add_trim_arguments(p, out_required=False)
@@ -272,7 +318,21 @@ def main(argv: list[str] | None = None) -> int:
     p.set_defaults(handler=_campaign)
 
     args = parser.parse_args(argv)
-    return args.handler(args)
+    try:
+        return args.handler(args)
+    except BrokenPipeError:  # the reader left (`f16sim list-scenarios | head`): nothing to say
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # the unflushed rest goes nowhere
+        return 0
+    except OSError as exc:  # a path that cannot be read or written: the system's own words
+        where = f": {exc.filename}" if exc.filename else ""
+        print(f"f16sim {args.command}: {exc.strerror or exc}{where}", file=sys.stderr)
+        return 1
+
+
+def _version() -> str:
+    from importlib.metadata import version
+
+    return version("f16sim")
 
 
 def entry() -> None:

@@ -338,12 +338,22 @@ def modes(lin: LinearModel) -> list[Mode]:
 
 
 def modes_report(found: list[Mode]) -> str:
-    lines = [f"  {'mode':26}{'eigenvalue (1/s)':>26}{'wn rad/s':>11}{'zeta':>9}{'tau s':>10}{'period s':>10}"]
+    """The modes as a table. A real root has no damping ratio ("-"); tau is the e-folding time,
+    |1/Re|, and the last column says whether the mode decays or grows (and its time to double)."""
+    lines = [f"  {'mode':26}{'eigenvalue (1/s)':>26}{'wn rad/s':>11}{'zeta':>9}{'tau s':>10}{'period s':>10}"
+             f"  stability"]
     for m in found:
         lam = m.eigenvalue
         ev = f"{lam.real:.5g}" + (f" +- {abs(lam.imag):.5g}j" if lam.imag else "")
-        lines.append(f"  {m.name:26}{ev:>26}{m.natural_frequency:11.4g}{m.damping_ratio:9.4f}"
-                     f"{m.time_constant:10.4g}{m.period:10.4g}")
+        zeta = f"{m.damping_ratio:9.4f}" if lam.imag else f"{'-':>9}"
+        if lam.real < 0:
+            stability = "stable"
+        elif lam.real > 0:
+            stability = f"UNSTABLE, doubles in {math.log(2) / lam.real:.3g} s"
+        else:
+            stability = "neutral"
+        lines.append(f"  {m.name:26}{ev:>26}{m.natural_frequency:11.4g}{zeta}"
+                     f"{abs(m.time_constant):10.4g}{m.period:10.4g}  {stability}")
     return "\n".join(lines)
 
 

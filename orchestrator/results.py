@@ -4,18 +4,36 @@
         timeseries.csv    header row of signal names, second row of units, then samples
         timeseries.mat    one variable per signal (dots become double underscores) plus `time`
         run.json          resolved scenario, seeds, FMU digests and versions, stop reason, wall time
+        *.png             the plots (orchestrator/plots.py)
+
+`--out` to an existing folder: an empty one is used; a previous run folder of the same scenario
+is replaced whole (its data and plots removed first, so no old plot stays beside new data);
+anything else is refused (`prepare_run_folder`), so a run never mixes with other files.
 """
 from __future__ import annotations
 
 import csv
 import json
+import os
 import re
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from scipy.io import savemat
 
 from .master import RunResult
+
+
+RUN_FILES = ("timeseries.csv", "timeseries.mat", "run.json")
+
+
+class RunFolderError(ValueError):
+    """A folder that is not a readable run folder: the message names the folder and what is wrong."""
+
+
+class OutputFolderError(ValueError):
+    """A run folder that cannot or must not be written: the message names the folder and why."""
 
 
 def mat_name(signal: str) -> str:
@@ -53,12 +71,97 @@ def write_run(folder: Path, result: RunResult, info: dict) -> Path:
     return folder
 
 
+def prepare_run_folder(folder: Path, scenario_name: str) -> None:
+    """Before a run: create `folder`, or clear the previous run of the same scenario in it.
+
+    Refused (OutputFolderError): a path that is a file, a folder that cannot be created or
+    written, and a non-empty folder that is not a run folder of `scenario_name`.
+    """
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise OutputFolderError(f"--out {folder}: is a file, not a folder")
+    if folder.is_dir() and any(folder.iterdir()):
+        previous = _run_record(folder)
+        name = (previous.get("scenario") or {}).get("name") if previous else None
+        if name != scenario_name:
+            what = (f"a run folder of scenario {name!r}" if previous else
+                    "not a run folder")
+            raise OutputFolderError(f"--out {folder}: not empty and {what}; a run replaces only a "
+                                    f"previous run of the same scenario ({scenario_name!r}): choose a "
+                                    f"new or empty folder")
+        for path in folder.iterdir():  # the previous run's files, so nothing old stays
+            if path.name in RUN_FILES or path.suffix == ".png":
+                path.unlink()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        if not os.access(folder, os.W_OK | os.X_OK):
+            raise PermissionError(13, "Permission denied")
+    except OSError as exc:
+        raise OutputFolderError(f"--out {folder}: cannot create or write the folder: "
+                                f"{exc.strerror or exc}") from None
+
+
+def _run_record(folder: Path) -> dict | None:
+    try:
+        record = json.loads((folder / "run.json").read_text())
+    except (OSError, ValueError):
+        return None
+    return record if isinstance(record, dict) else None
+
+
+@dataclass
+class RunFolder:
+    """What `f16sim plot` needs from a run folder."""
+
+    time: np.ndarray
+    signals: dict[str, np.ndarray]
+    units: dict[str, str]
+    scenario_name: str
+    aircraft: str
+
+
+def read_run(folder: Path) -> RunFolder:
+    """A run folder's time series and, from run.json, its scenario's name and aircraft.
+
+    Raises RunFolderError for a missing path, a file, a folder without timeseries.csv (a
+    campaign folder says so) or a damaged CSV.
+    """
+    folder = Path(folder)
+    if not folder.exists():
+        raise RunFolderError(f"{folder}: no such folder")
+    if not folder.is_dir():
+        raise RunFolderError(f"{folder}: is a file; expected a run folder (runs/<timestamp>-<scenario>/)")
+    if not (folder / "timeseries.csv").is_file():
+        kind = ("a campaign folder (its plots are drawn by f16sim campaign)"
+                if (folder / "campaign.json").exists() else "not a run folder")
+        raise RunFolderError(f"{folder}: {kind}; a run folder holds timeseries.csv and run.json")
+    time, signals, units = read_timeseries(folder)
+    record = _run_record(folder) or {}
+    scenario = record.get("scenario") or {}
+    aircraft = ((scenario.get("parameters") or {}).get("Airframe") or {}).get("aircraft", "document")
+    return RunFolder(time, signals, units, str(scenario.get("name", folder.name)), str(aircraft))
+
+
 def read_timeseries(folder: Path) -> tuple[np.ndarray, dict[str, np.ndarray], dict[str, str]]:
-    """(time, signals, units) from a run folder's timeseries.csv."""
-    with open(Path(folder) / "timeseries.csv", newline="") as f:
+    """(time, signals, units) from a run folder's timeseries.csv; RunFolderError if it is damaged."""
+    path = Path(folder) / "timeseries.csv"
+    with open(path, newline="") as f:
         reader = csv.reader(f)
-        names = next(reader)
-        units = next(reader)
-        data = np.array([[float(x) for x in row] for row in reader]).reshape(-1, len(names))
+        names, units = next(reader, None), next(reader, None)
+        if not names or names[0] != "time" or units is None or len(units) != len(names):
+            raise RunFolderError(f"{path}: expected a header row of names starting with 'time', "
+                                 f"then a row of units")
+        rows = []
+        for line, row in enumerate(reader, start=3):
+            try:
+                if len(row) != len(names):
+                    raise ValueError
+                rows.append([float(x) for x in row])
+            except ValueError:
+                raise RunFolderError(f"{path}: line {line} is not {len(names)} numbers like the header "
+                                     f"(a truncated or edited file?)") from None
+    if not rows:
+        raise RunFolderError(f"{path}: no samples")
+    data = np.array(rows)
     signals = {n: data[:, j] for j, n in enumerate(names) if n != "time"}
     return data[:, 0], signals, dict(zip(names[1:], units[1:]))

@@ -13,11 +13,11 @@ from importlib.metadata import version
 from pathlib import Path
 from typing import Callable
 
-from ..fmus.build import DEFAULT_BUILD_DIR, build_fmu
+from ..fmus.build import DEFAULT_BUILD_DIR, build_fmu, recorded_digest, source_digest
 from . import scenario as scenarios
 from .master import RunResult, simulate
 from .plots import write_plots
-from .results import write_run
+from .results import prepare_run_folder, write_run
 
 
 def _versions() -> dict[str, str]:
@@ -27,31 +27,36 @@ def _versions() -> dict[str, str]:
 
 def run_scenario(which: str | Path | scenarios.Scenario, out: Path | None = None,
                  runs_dir: Path = Path("runs"), mode: str = "fmi", build_dir: Path = DEFAULT_BUILD_DIR,
-                 plots: bool = True, progress: Callable[[float], None] | None = None
-                 ) -> tuple[RunResult, Path]:
+                 plots: bool = True, progress: Callable[[float], None] | None = None,
+                 log: Callable[[str], None] | None = None) -> tuple[RunResult, Path]:
     """Run a scenario and write its folder (default runs/<timestamp>-<name>/); return both.
 
+    The folder is checked before the run (results.prepare_run_folder: an `out` that holds
+    anything but a previous run of the same scenario is refused with OutputFolderError).
     A run that stops early (stop condition, FMU error, Ctrl-C) still writes everything it
-    recorded; result.stop_reason says why and when.
+    recorded; result.stop_reason says why and when. log(line): what the run does that takes
+    time before the first step (building FMUs).
     """
     sc = which if isinstance(which, scenarios.Scenario) else scenarios.load(which)
-    fmu_paths, digests = {}, {}
-    if mode == "fmi":
-        for model in sorted(set(sc.system.components.values())):
-            built = build_fmu(model, build_dir)
-            fmu_paths[model], digests[model] = built.path, built.digest
     started = datetime.now(timezone.utc)
-    result = simulate(sc.system, fmu_paths, duration=sc.duration, step=sc.step,
-                      commands={c: p for c, p in sc.commands.items()}, parameters=sc.parameters,
-                      record=sc.signals, decimation=sc.decimation, stop_conditions=sc.stop_conditions,
-                      stop_on_nan=sc.stop_on_nan, mode=mode, scheme=sc.scheme, progress=progress)
+    folder = Path(out) if out else Path(runs_dir) / f"{started:%Y%m%dT%H%M%S}-{sc.name}"
+    if out is None and folder.exists() and any(folder.iterdir()):
+        folder = folder.with_name(folder.name + f"-{time.monotonic_ns() % 10**6}")
+    prepare_run_folder(folder, sc.name)
+    try:
+        fmu_paths, digests = _built_fmus(sc, mode, build_dir, log)
+        result = simulate(sc.system, fmu_paths, duration=sc.duration, step=sc.step,
+                          commands={c: p for c, p in sc.commands.items()}, parameters=sc.parameters,
+                          record=sc.signals, decimation=sc.decimation, stop_conditions=sc.stop_conditions,
+                          stop_on_nan=sc.stop_on_nan, mode=mode, scheme=sc.scheme, progress=progress)
+    except BaseException:  # a build that failed, a run refused before its first step (StepFailure)
+        if not any(folder.iterdir()):
+            folder.rmdir()  # nothing was recorded: leave no empty run folder behind
+        raise
     for channel, profile in sc.commands.items():
         result.units.setdefault(f"Commands.{channel}", profile.unit)
         if not result.units[f"Commands.{channel}"]:
             result.units[f"Commands.{channel}"] = profile.unit
-    folder = Path(out) if out else Path(runs_dir) / f"{started:%Y%m%dT%H%M%S}-{sc.name}"
-    if folder.exists() and any(folder.iterdir()) and out is None:
-        folder = folder.with_name(folder.name + f"-{time.monotonic_ns() % 10**6}")
     info = {"scenario": sc.resolved(), "mode": mode, "started_utc": started.isoformat(),
             "seeds": {f"{c}.{k}": v for c, ps in sc.parameters.items() for k, v in ps.items()
                       if "seed" in k},
@@ -62,6 +67,23 @@ def run_scenario(which: str | Path | scenarios.Scenario, out: Path | None = None
         write_plots(folder, result.time, result.signals, result.units, title=sc.name,
                     aircraft=sc.parameters["Airframe"].get("aircraft", "document"))
     return result, folder
+
+
+def _built_fmus(sc: scenarios.Scenario, mode: str, build_dir: Path, log: Callable[[str], None] | None
+                ) -> tuple[dict[str, Path], dict[str, str]]:
+    """(FMU paths, source digests) per model, built first where the sources changed (mode "fmi")."""
+    fmu_paths, digests = {}, {}
+    if mode != "fmi":
+        return fmu_paths, digests
+    models = sorted(set(sc.system.components.values()))
+    stale = [m for m in models if recorded_digest(Path(build_dir) / f"{m}.fmu") != source_digest(m)]
+    if stale and log is not None:  # a few seconds before the first step: say why
+        log(f"building the {', '.join(stale)} FMU{'s' if len(stale) > 1 else ''} into {build_dir} "
+            f"(new or changed sources; about a second each)")
+    for model in models:
+        built = build_fmu(model, build_dir)
+        fmu_paths[model], digests[model] = built.path, built.digest
+    return fmu_paths, digests
 
 
 class ProgressBar:

@@ -237,7 +237,8 @@ def from_dict(data: dict, base_dir: Path = Path("."), default_name: str = "scena
     _check_keys("initial_condition.", initial, set(INITIAL_KEYS))
     for key, value in initial.items():
         name, factor = INITIAL_KEYS[key]
-        set_parameter("Airframe", name, _number(f"initial_condition.{key}", value) * factor,
+        low = 0.0 if key == "altitude" else -math.inf  # below the ground the run would stop at once
+        set_parameter("Airframe", name, _number(f"initial_condition.{key}", value, low) * factor,
                       f"initial_condition.{key}")
 
     turbulence = dict(data.get("turbulence", {}))
@@ -257,6 +258,11 @@ def from_dict(data: dict, base_dir: Path = Path("."), default_name: str = "scena
     for component, table in overrides.items():
         for key, value in table.items():
             set_parameter(component, key, value, f"parameters.{component}.{key}")
+    start_down = overrides.get("Airframe", {}).get("initial_z_D", 0.0)
+    if start_down > 0:
+        raise ScenarioError(f"parameters.Airframe.initial_z_D = {start_down!r}: a start {start_down:g} m "
+                            f"below the ground; expected a value in (-inf, 0] (z_D points down: "
+                            f"z_D = -altitude)")
 
     trim_controls = _trim(data.get("trim"), parameters, set_parameter) if trimmed else None
     commands = _commands(data, base_dir, parameters["Airframe"], trim_controls)
@@ -366,7 +372,8 @@ def _trim(table, parameters: dict[str, dict], set_parameter) -> dict[str, float]
     for key in ("airspeed", "altitude"):
         if key not in table:
             raise ScenarioError(f"trim.{key}: missing (required with initial_condition = \"trim\")")
-    condition = {TRIM_KEYS[k][0]: _number(f"trim.{k}", v) * TRIM_KEYS[k][1] for k, v in table.items()}
+    condition = {TRIM_KEYS[k][0]: _number(f"trim.{k}", v, 0.0 if k == "altitude" else -math.inf)
+                 * TRIM_KEYS[k][1] for k, v in table.items()}
     airframe = parameters["Airframe"]
     try:
         data = AircraftData(**{f: airframe.get(f, getattr(F16_DOCUMENT, f)) for f in FIELD_NAMES})

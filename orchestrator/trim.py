@@ -165,6 +165,8 @@ class TrimResult:
         for label, value in (("p", self.p), ("q", self.q), ("r", self.r)):
             lines.append(f"  {label:13} {value / DEG:12.6f} deg/s")
         for name, value in self.controls.items():
+            if name == "thrust" and "throttle" in self.controls:
+                continue  # the engine takes the throttle; the thrust channel idles, unused
             text = (f"{value / 1e3:12.6f} kN" if name == "thrust" else f"{100 * value:12.6f} %"
                     if name == "throttle" else f"{value / DEG:12.6f} deg")
             lines.append(f"  {name:13} {text}")
@@ -343,11 +345,12 @@ def _infeasibility(c: FlightCondition, z, low, high, active, equations, free, en
                      if name == "throttle" else f"{bound / DEG:.6g} deg")
             limits.append(f"{_LIMIT_TEXT[name]} at its {'upper' if at_high else 'lower'} limit {value}")
     what = "; ".join(limits) if limits else "no limit active: the solver did not converge"
-    names = ("u'", "v'", "w'", "p'", "q'", "r'", "climb", "side")
+    names = ("u'", "v'", "w'", "p'", "q'", "r'", "climb", "side")  # as ForceBalance.equations
+    units = ("m/s^2",) * 3 + ("rad/s^2",) * 3 + ("m/s^2",) * 2
     worst = int(np.argmax(np.abs(equations)))
     return (f"no equilibrium for V = {c.airspeed:g} m/s, h = {c.altitude:g} m, gamma = "
             f"{c.flight_path_angle / DEG:g} deg, turn rate = {c.turn_rate / DEG:g} deg/s: {what} "
-            f"(largest residual {names[worst]} = {equations[worst]:.3g})")
+            f"(largest residual {names[worst]} = {equations[worst]:.3g} {units[worst]})")
 
 
 def save_trim(result: TrimResult, path) -> None:
