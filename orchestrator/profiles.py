@@ -53,6 +53,22 @@ PROFILE_KEYS: dict[str, dict[str, bool]] = {  # type -> key -> required
     "table": {"file": True},
 }
 COMMON_KEYS = {"type", "offset"}
+PROFILE_KEY_MEANINGS = {  # key -> (unit, meaning), for docs/scenarios.md; "key" = the table key's unit
+    "type": ("-", "the profile's shape"),
+    "offset": ("key", 'the level the profile adds to: a number, or "trim" (the default): the '
+               "channel's base command"),
+    "value": ("key", "the command's value"),
+    "start": ("s", "when the profile starts, >= 0 (default 0 where optional)"),
+    "width": ("s", "the duration of one segment, > 0"),
+    "amplitude": ("key", "the deflection from the offset"),
+    "frequency": ("Hz", "the sine's frequency"),
+    "phase": ("deg", "the sine's phase at start (default 0)"),
+    "f0": ("Hz", "the chirp's frequency at start"),
+    "f1": ("Hz", "the chirp's frequency at start + duration"),
+    "duration": ("s", "the chirp's length, > 0 (the offset before and after)"),
+    "file": ("-", "a CSV file of time,value rows (relative to the scenario file), time increasing; "
+             "linearly interpolated, held at the ends"),
+}
 
 
 class ScenarioError(ValueError):

@@ -1,4 +1,7 @@
 """Scenarios: TOML files that say what to fly. Validated completely before anything runs.
+Every key with its unit, default and allowed values: docs/scenarios.md, generated from KEYS,
+INITIAL_KEYS, TRIM_KEYS, the profiles' and campaigns' keys and the FMUs' parameters
+(python -m f16sim.orchestrator.scenario_reference). A scenario with every table:
 
     name = "elevator-doublet"
     description = "2 deg elevator doublet from the document set-up"
@@ -91,27 +94,102 @@ if TYPE_CHECKING:
 # The bundled scenarios: the repository's scenarios/ folder, installed as package data.
 SCENARIO_DIR = Path(str(files("f16sim.scenarios")))
 
-TOP_KEYS = {"name", "description", "duration", "step", "scheme", "base_commands", "aircraft",
-            "initial_condition", "trim", "commands", "turbulence", "sensors", "parameters", "recording",
-            "stop", "controller",
-            "campaign", "dispersions"}  # the last two: Monte Carlo campaigns (orchestrator/campaign.py)
-CONTROLLER_KEYS = {"model", "name", "inputs", "outputs", "parameters"}
-INITIAL_KEYS = {  # key -> (Airframe parameter, factor to SI)
+
+
+@dataclass(frozen=True)
+class Key:
+    """A scenario key as users write it (docs/scenarios.md is generated from these tables:
+    python -m f16sim.orchestrator.scenario_reference)."""
+
+    unit: str  # "-" for none
+    default: object  # the value when the key is absent; None: none (required, or off)
+    allowed: str
+    meaning: str
+
+
+# The top level and the tables whose keys are not FMU parameters. Nested tables by dotted name.
+KEYS: dict[str, Key] = {
+    "name": Key("-", None, "a string", "the scenario's name, in run folders and plot titles "
+                "(default: the file's name without .toml)"),
+    "description": Key("-", "", "a string", "what it flies and why; `f16sim list-scenarios` shows it"),
+    "duration": Key("s", 50.0, "> 0, a whole number of steps", "simulated time"),
+    "step": Key("s", 1e-3, "(0, 1]", "communication step: every FMU advances this much per master step"),
+    "scheme": Key("-", "gauss-seidel", " or ".join(f'"{s}"' for s in SCHEMES),
+                  "coupling: each component reads the outputs its predecessors produced this step "
+                  "(Gauss-Seidel) or all read last step's (Jacobi); docs/master.md"),
+    "base_commands": Key("-", "document", '"document", "zero" or "trim"',
+                         'the constant commands the [commands] profiles add to: "document" holds the '
+                         'initial alpha in pitch-moment balance with thrust = drag (document aircraft '
+                         'only); "zero": surfaces 0, thrust at its lower limit; "trim" (the default '
+                         'with initial_condition = "trim"): the trim positions'),
+    "aircraft": Key("-", "document", '"document" or "nasa_f16"',
+                    "the Airframe's data set: the document's linear aerodynamics, or NASA's DaveML "
+                    "F-16 (its engine takes [commands.throttle_pct]); docs/aircraft-data.md"),
+    "initial_condition": Key("-", None, '"trim" or a table (below)',
+                             "the airframe's initial state; absent: the Airframe's defaults"),
+    "trim": Key("-", None, 'a table (below), with initial_condition = "trim"',
+                "the flight condition to start in equilibrium at"),
+    "commands": Key("-", None, "tables `[commands.<channel>_<unit>]` (below)", "open-loop command profiles"),
+    "turbulence": Key("-", None, "level and Environment parameters (below)", "atmosphere and turbulence"),
+    "sensors": Key("-", None, "Sensors parameters (below)", "the IMU's errors and seeds"),
+    "parameters": Key("-", None, "tables `[parameters.<Component>]` of its parameters (below)",
+                      "any FMU parameter by its variable name, SI units"),
+    "recording": Key("-", None, "a table (below)", "what the run records"),
+    "stop": Key("-", None, "a table (below)", "when the run stops before its duration"),
+    "controller": Key("-", None, "a table (below)", "a flight-control FMU between sensors and actuators"),
+    "campaign": Key("-", None, "a table (below)", "a Monte Carlo campaign: `f16sim campaign`, docs/campaign.md"),
+    "dispersions": Key("-", None, "tables `[dispersions.<Component>]` (below)",
+                       "per run, parameters drawn from distributions"),
+    "recording.decimation": Key("-", 1, "an integer >= 1", "keep every n-th step"),
+    "recording.signals": Key("-", None, 'a list of "Component.output" names',
+                             "the signals recorded (absent: every output of every component)"),
+    "stop.ground": Key("-", True, "true or false", "stop when the altitude goes below 0 m (there is no "
+                       "ground model)"),
+    "stop.nan": Key("-", True, "true or false", "stop at the first NaN or infinite output"),
+    "stop.alpha_max_deg": Key("deg", None, "(0, 180]", "stop when |alpha| exceeds it (absent: no limit)"),
+    "stop.load_factor_max": Key("-", None, "> 0", "stop when |load factor| exceeds it (absent: no limit)"),
+    "controller.model": Key("-", "Controller", "an FMU of the suite (fmus/build.py)", "the control law's FMU"),
+    "controller.name": Key("-", "Controller", "a string", "its instance name, in the recorded signal names"),
+    "controller.inputs": Key("-", None, 'a table input = "Component.output"',
+                             "what each controller input reads (default for model = \"Controller\": "
+                             "the example's wiring, docs/master.md)"),
+    "controller.outputs": Key("-", None, 'a table output = "Component.input"',
+                              "the input each controller output drives (default as for inputs)"),
+    "controller.parameters": Key("-", None, "the controller's parameters (below)",
+                                 "its parameters by name, SI"),
+}
+
+
+def _keys_of(table: str) -> set[str]:
+    return {k.partition(".")[2] for k in KEYS if k.startswith(f"{table}.")}
+
+
+TOP_KEYS = {k for k in KEYS if "." not in k}
+CONTROLLER_KEYS = _keys_of("controller")
+RECORDING_KEYS = _keys_of("recording")
+STOP_KEYS = _keys_of("stop")
+INITIAL_KEYS = {  # key -> (Airframe parameter, factor to SI); units and defaults are the parameter's
     "airspeed": ("initial_airspeed", 1.0), "alpha_deg": ("initial_alpha", DEG),
     "beta_deg": ("initial_beta", DEG), "p_deg_s": ("initial_p", DEG), "q_deg_s": ("initial_q", DEG),
     "r_deg_s": ("initial_r", DEG), "phi_deg": ("initial_phi", DEG), "theta_deg": ("initial_theta", DEG),
     "psi_deg": ("initial_psi", DEG), "north": ("initial_x_N", 1.0), "east": ("initial_y_E", 1.0),
     "altitude": ("initial_z_D", -1.0),
 }
-TRIM_KEYS = {  # key -> (FlightCondition field, factor to SI)
-    "airspeed": ("airspeed", 1.0), "altitude": ("altitude", 1.0),
-    "flight_path_angle_deg": ("flight_path_angle", DEG), "turn_rate_deg_s": ("turn_rate", DEG),
-    "sideslip_deg": ("sideslip", DEG), "heading_deg": ("heading", DEG),
-    "nozzle_pitch_deg": ("nozzle_pitch", DEG), "nozzle_yaw_deg": ("nozzle_yaw", DEG),
-    "alpha_max_deg": ("alpha_max", DEG),
+TRIM_KEYS = {  # key -> (FlightCondition field, factor to SI, unit, meaning); defaults: the field's
+    "airspeed": ("airspeed", 1.0, "m/s", "true airspeed V (required)"),
+    "altitude": ("altitude", 1.0, "m", "geometric altitude h (required)"),
+    "flight_path_angle_deg": ("flight_path_angle", DEG, "deg", "flight-path angle gamma, climb > 0"),
+    "turn_rate_deg_s": ("turn_rate", DEG, "deg/s", "steady coordinated turn rate, right > 0"),
+    "sideslip_deg": ("sideslip", DEG, "deg", "a steady sideslip instead of a coordinated flight "
+                     "(absent: coordinated, no lateral specific force)"),
+    "heading_deg": ("heading", DEG, "deg", "heading psi at t = 0"),
+    "nozzle_pitch_deg": ("nozzle_pitch", DEG, "deg", "fixed nozzle pitch deflection"),
+    "nozzle_yaw_deg": ("nozzle_yaw", DEG, "deg", "fixed nozzle yaw deflection"),
+    "alpha_max_deg": ("alpha_max", DEG, "deg", "the bound on |alpha| the trim searches within"),
 }
 TURBULENCE_LEVELS = {"none": 0, "light": 1, "moderate": 2, "severe": 3}
-STOP_KEYS = {"ground", "nan", "alpha_max_deg", "load_factor_max"}
+# The lowest altitude a run may start at (m): the ground stop ends a run below it after one step.
+GROUND_ALTITUDE = 0.0
 
 
 @dataclass
@@ -202,11 +280,11 @@ def from_dict(data: dict, base_dir: Path = Path("."), default_name: str = "scena
     if "controller" in data:
         system = _with_controller(data["controller"], system)
     variables = {name: _facade_variables(model) for name, model in system.components.items()}
-    duration = _number("duration", data.get("duration", 50.0), 0.0, low_open=True)
-    step = _number("step", data.get("step", 1e-3), 0.0, 1.0, low_open=True)
+    duration = _number("duration", data.get("duration", KEYS["duration"].default), 0.0, low_open=True)
+    step = _number("step", data.get("step", KEYS["step"].default), 0.0, 1.0, low_open=True)
     if not math.isclose(round(duration / step) * step, duration, rel_tol=1e-9):
         raise ScenarioError(f"duration = {duration}: expected a whole number of steps of {step} s")
-    scheme = data.get("scheme", "gauss-seidel")
+    scheme = data.get("scheme", KEYS["scheme"].default)
     if scheme not in SCHEMES:
         raise ScenarioError(f"scheme = {scheme!r}: expected one of {', '.join(SCHEMES)}")
 
@@ -237,7 +315,7 @@ def from_dict(data: dict, base_dir: Path = Path("."), default_name: str = "scena
     _check_keys("initial_condition.", initial, set(INITIAL_KEYS))
     for key, value in initial.items():
         name, factor = INITIAL_KEYS[key]
-        low = 0.0 if key == "altitude" else -math.inf  # below the ground the run would stop at once
+        low = GROUND_ALTITUDE if key == "altitude" else -math.inf
         set_parameter("Airframe", name, _number(f"initial_condition.{key}", value, low) * factor,
                       f"initial_condition.{key}")
 
@@ -258,18 +336,18 @@ def from_dict(data: dict, base_dir: Path = Path("."), default_name: str = "scena
     for component, table in overrides.items():
         for key, value in table.items():
             set_parameter(component, key, value, f"parameters.{component}.{key}")
-    start_down = overrides.get("Airframe", {}).get("initial_z_D", 0.0)
-    if start_down > 0:
+    start_down = overrides.get("Airframe", {}).get("initial_z_D", -GROUND_ALTITUDE)
+    if start_down > -GROUND_ALTITUDE:
         raise ScenarioError(f"parameters.Airframe.initial_z_D = {start_down!r}: a start {start_down:g} m "
-                            f"below the ground; expected a value in (-inf, 0] (z_D points down: "
-                            f"z_D = -altitude)")
+                            f"below the ground; expected a value in (-inf, {-GROUND_ALTITUDE:g}] (z_D "
+                            f"points down: z_D = -altitude)")
 
     trim_controls = _trim(data.get("trim"), parameters, set_parameter) if trimmed else None
     commands = _commands(data, base_dir, parameters["Airframe"], trim_controls)
 
     recording = data.get("recording", {})
-    _check_keys("recording.", recording, {"decimation", "signals"})
-    decimation = recording.get("decimation", 1)
+    _check_keys("recording.", recording, RECORDING_KEYS)
+    decimation = recording.get("decimation", KEYS["recording.decimation"].default)
     if isinstance(decimation, bool) or not isinstance(decimation, int) or decimation < 1:
         raise ScenarioError(f"recording.decimation = {decimation!r}: expected an integer >= 1")
     signals = None
@@ -286,7 +364,7 @@ def from_dict(data: dict, base_dir: Path = Path("."), default_name: str = "scena
     stop = data.get("stop", {})
     _check_keys("stop.", stop, STOP_KEYS)
     conditions = []
-    if stop.get("ground", True):
+    if stop.get("ground", KEYS["stop.ground"].default):
         conditions.append(StopCondition("Airframe.altitude", lambda h: h < 0.0,
                                         "ground crossing (altitude < 0 m; there is no ground model)"))
     if "alpha_max_deg" in stop:
@@ -309,7 +387,7 @@ def from_dict(data: dict, base_dir: Path = Path("."), default_name: str = "scena
         name=str(data.get("name", default_name)), description=str(data.get("description", "")),
         duration=duration, step=step, scheme=scheme, system=system, parameters=parameters,
         commands=commands, decimation=decimation, signals=signals, stop_conditions=conditions,
-        stop_on_nan=bool(stop.get("nan", True)), source=data, campaign=campaign)
+        stop_on_nan=bool(stop.get("nan", KEYS["stop.nan"].default)), source=data, campaign=campaign)
 
 
 def _check_aircraft_parameters(airframe: dict, campaign) -> None:
@@ -338,7 +416,8 @@ def _with_controller(table, system: SystemDescription) -> SystemDescription:
     if not isinstance(table, dict):
         raise ScenarioError(f"controller = {table!r}: expected a table with model, inputs, outputs")
     _check_keys("controller.", table, CONTROLLER_KEYS)
-    model, name = table.get("model", "Controller"), table.get("name", "Controller")
+    model = table.get("model", KEYS["controller.model"].default)
+    name = table.get("name", KEYS["controller.name"].default)
     if model not in FMU_FOLDERS:
         raise ScenarioError(f"controller.model = {model!r}: expected an FMU of the suite: "
                             f"{', '.join(FMU_FOLDERS)}")
@@ -372,7 +451,7 @@ def _trim(table, parameters: dict[str, dict], set_parameter) -> dict[str, float]
     for key in ("airspeed", "altitude"):
         if key not in table:
             raise ScenarioError(f"trim.{key}: missing (required with initial_condition = \"trim\")")
-    condition = {TRIM_KEYS[k][0]: _number(f"trim.{k}", v, 0.0 if k == "altitude" else -math.inf)
+    condition = {TRIM_KEYS[k][0]: _number(f"trim.{k}", v, GROUND_ALTITUDE if k == "altitude" else -math.inf)
                  * TRIM_KEYS[k][1] for k, v in table.items()}
     airframe = parameters["Airframe"]
     try:
@@ -398,7 +477,7 @@ def _commands(data: dict, base_dir: Path, airframe_parameters: dict,
               trim_controls: dict[str, float] | None = None) -> dict[str, Profile]:
     """Base commands (constant) plus the profiles of [commands], per command channel, in SI."""
     aircraft = airframe_parameters.get("aircraft", "document")
-    base_kind = data.get("base_commands", "document" if trim_controls is None else "trim")
+    base_kind = data.get("base_commands", KEYS["base_commands"].default if trim_controls is None else "trim")
     if base_kind == "trim":
         if trim_controls is None:
             raise ScenarioError('base_commands = "trim": needs initial_condition = "trim"')
