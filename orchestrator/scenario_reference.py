@@ -81,15 +81,19 @@ def _range(attributes: dict) -> str:
     return f"[{low if low is not None else '-inf'}, {high if high is not None else 'inf'}]"
 
 
-def _parameters(component_model: str) -> list[str]:
-    """Every parameter of an FMU: name, unit, default, range, description (from its facade)."""
+def _facade(model: str):
+    """An instance of the FMU's facade class (no build): its variables, their units and defaults."""
     import importlib
 
     from ..fmus.build import FMU_FOLDERS
 
-    facade = getattr(importlib.import_module(f"f16sim.fmus.{FMU_FOLDERS[component_model]}.fmu"),
-                     component_model)
-    instance = facade(instance_name="scenario-reference")
+    module = importlib.import_module(f"f16sim.fmus.{FMU_FOLDERS[model]}.fmu")
+    return getattr(module, model)(instance_name="scenario-reference")
+
+
+def _parameters(model: str) -> list[str]:
+    """Every parameter of an FMU: name, unit, default, range, description (from its facade)."""
+    instance = _facade(model)
     rows = []
     for v in instance.vars.values():
         if v.causality.name != "parameter":
@@ -103,12 +107,7 @@ def _parameters(component_model: str) -> list[str]:
 
 
 def _initial_condition() -> list[str]:
-    import importlib
-
-    from ..fmus.build import FMU_FOLDERS
-
-    airframe = getattr(importlib.import_module(f"f16sim.fmus.{FMU_FOLDERS['Airframe']}.fmu"), "Airframe")
-    instance = airframe(instance_name="scenario-reference")
+    instance = _facade("Airframe")
     rows = []
     for key, (parameter, factor) in scenario.INITIAL_KEYS.items():
         variable = next(v for v in instance.vars.values() if v.name == parameter)
