@@ -79,7 +79,7 @@ def _built_fmus(sc: scenarios.Scenario, mode: str, build_dir: Path, log: Callabl
     stale = [m for m in models if recorded_digest(Path(build_dir) / f"{m}.fmu") != source_digest(m)]
     if stale and log is not None:  # a few seconds before the first step: say why
         log(f"building the {', '.join(stale)} FMU{'s' if len(stale) > 1 else ''} into {build_dir} "
-            f"(new or changed sources; about a second each)")
+            f"(new or changed sources; about a second per FMU)")
     for model in models:
         built = build_fmu(model, build_dir)
         fmu_paths[model], digests[model] = built.path, built.digest

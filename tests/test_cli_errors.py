@@ -159,14 +159,21 @@ def test_version_and_help_texts():
     assert "--build-dir BUILD_DIR where FMUs are built" in describe_help, describe_help
 
 
-def test_the_first_fmi_run_says_it_builds_the_fmus_and_the_next_one_does_not(tmp_path):
+def test_the_first_fmi_run_says_it_builds_an_fmu_and_the_next_one_does_not(tmp_path):
+    import shutil
+
+    from fmu_harness import built_fmu
+
     (tmp_path / "tiny.toml").write_text(TINY.format(name="tiny"))
     build_dir = tmp_path / "fmus"
+    build_dir.mkdir()
+    for model in ("Actuators", "Environment", "Sensors"):  # up to date: copies of the session's builds
+        shutil.copy(built_fmu(model), build_dir)
     first = f16sim("run", tmp_path / "tiny.toml", "--out", tmp_path / "one", "--no-plots",
                    "--build-dir", build_dir)
     assert first.returncode == 0, first.stderr
-    assert first.stderr.strip() == (f"building the Actuators, Airframe, Environment, Sensors FMUs into "
-                                    f"{build_dir} (new or changed sources; about a second each)")
+    assert first.stderr.strip() == (f"building the Airframe FMU into {build_dir} "
+                                    f"(new or changed sources; about a second per FMU)")
     second = f16sim("run", tmp_path / "tiny.toml", "--out", tmp_path / "two", "--no-plots",
                     "--build-dir", build_dir)
     assert second.returncode == 0 and second.stderr == "", second.stderr
