@@ -114,9 +114,12 @@ def _list(args) -> int:
 def _describe(args) -> int:
     from fmpy import read_model_description
 
+    from .run import announce_builds
+
     names = args.names or list(build.FMU_FOLDERS)
     if _unknown_fmus("describe", names):
         return 2
+    announce_builds(names, args.build_dir, lambda line: print(line, file=sys.stderr, flush=True))
     for name in names:
         md = read_model_description(str(build.build_fmu(name, args.build_dir).path))
         print(f"{name}: {md.description}")

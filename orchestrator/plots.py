@@ -249,9 +249,9 @@ def _actuators(path: Path, time, signals, units, title: str, aircraft: str) -> b
     for ax in axes.flat:
         ax.grid(True, alpha=0.3)
     axes[0, 0].set_title("whole run", fontsize=9)
-    axes[0, 1].set_title(f"zoom {window[0]:.2f}-{window[1]:.2f} s", fontsize=9)
-    axes[0, 2].set_title("tracking error in the zoom: lag, overshoot, rate limit", fontsize=9)
     if rows:
+        axes[0, 1].set_title(f"zoom {window[0]:.2f}-{window[1]:.2f} s", fontsize=9)
+        axes[0, 2].set_title("tracking error in the zoom: lag, overshoot, rate limit", fontsize=9)
         axes[0, 1].set_xlim(*window)
     for ax in axes[-1]:
         ax.set_xlabel("time (s)")
@@ -259,7 +259,8 @@ def _actuators(path: Path, time, signals, units, title: str, aircraft: str) -> b
         axes[-1, 1].set_xlim(time[0], time[-1])  # the engine row: the whole run
         if rows:
             axes[-2, 2].set_xlabel("time (s)")
-    _legend(fig, lines)
+    if lines:
+        _legend(fig, lines)
     _title(fig, f"Commands vs actuator positions  {title}"
                  + ("\nheld constant: " + ", ".join(f"{channel} {position[0]:.6g} {unit}"
                                                      for channel, _, unit, _, position in constant)

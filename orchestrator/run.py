@@ -69,6 +69,14 @@ def run_scenario(which: str | Path | scenarios.Scenario, out: Path | None = None
     return result, folder
 
 
+def announce_builds(models: list[str], build_dir: Path, log: Callable[[str], None] | None) -> None:
+    """Say which FMUs build_fmu is about to build (a few seconds of apparent silence otherwise)."""
+    stale = [m for m in models if recorded_digest(Path(build_dir) / f"{m}.fmu") != source_digest(m)]
+    if stale and log is not None:
+        log(f"building the {', '.join(stale)} FMU{'s' if len(stale) > 1 else ''} into {build_dir} "
+            f"(new or changed sources; about a second per FMU)")
+
+
 def _built_fmus(sc: scenarios.Scenario, mode: str, build_dir: Path, log: Callable[[str], None] | None
                 ) -> tuple[dict[str, Path], dict[str, str]]:
     """(FMU paths, source digests) per model, built first where the sources changed (mode "fmi")."""
@@ -76,10 +84,7 @@ def _built_fmus(sc: scenarios.Scenario, mode: str, build_dir: Path, log: Callabl
     if mode != "fmi":
         return fmu_paths, digests
     models = sorted(set(sc.system.components.values()))
-    stale = [m for m in models if recorded_digest(Path(build_dir) / f"{m}.fmu") != source_digest(m)]
-    if stale and log is not None:  # a few seconds before the first step: say why
-        log(f"building the {', '.join(stale)} FMU{'s' if len(stale) > 1 else ''} into {build_dir} "
-            f"(new or changed sources; about a second per FMU)")
+    announce_builds(models, build_dir, log)
     for model in models:
         built = build_fmu(model, build_dir)
         fmu_paths[model], digests[model] = built.path, built.digest
