@@ -136,6 +136,12 @@ def _legend(fig, lines: dict) -> None:
                frameon=False)
 
 
+def _panel_title(ax, text: str) -> None:
+    """A panel's title just above it. Placed by hand (y = 1): matplotlib's automatic placement
+    measures every tick label of the panel again at each draw, a third of the drawing time."""
+    ax.set_title(text, fontsize=9, y=1.0)
+
+
 def _save(fig, path: Path) -> None:
     fig.savefig(path, dpi=DPI)
     plt.close(fig)
@@ -158,7 +164,7 @@ def _sheet(path: Path, time, signals, units, groups, title, columns=3, note="") 
             line = _line(ax, time, values, **style)
             if labels:
                 legend.setdefault(labels[names.index(name)], line)
-        ax.set_title(axis_label(quantity, unit), fontsize=9)
+        _panel_title(ax, axis_label(quantity, unit))
         ax.grid(True, alpha=0.3)
         if note:
             ax.text(0.5, 0.75, note, transform=ax.transAxes, ha="center", va="center", fontsize=11,
@@ -248,10 +254,10 @@ def _actuators(path: Path, time, signals, units, title: str, aircraft: str) -> b
         ax_row[2].set_visible(False)
     for ax in axes.flat:
         ax.grid(True, alpha=0.3)
-    axes[0, 0].set_title("whole run", fontsize=9)
+    _panel_title(axes[0, 0], "whole run")
     if rows:
-        axes[0, 1].set_title(f"zoom {window[0]:.2f}-{window[1]:.2f} s", fontsize=9)
-        axes[0, 2].set_title("tracking error in the zoom: lag, overshoot, rate limit", fontsize=9)
+        _panel_title(axes[0, 1], f"zoom {window[0]:.2f}-{window[1]:.2f} s")
+        _panel_title(axes[0, 2], "tracking error in the zoom: lag, overshoot, rate limit")
         axes[0, 1].set_xlim(*window)
     for ax in axes[-1]:
         ax.set_xlabel("time (s)")
@@ -289,13 +295,13 @@ def _sensors(path: Path, time, signals, units, title: str) -> bool:
             measured, _ = _signal(signals, units, measured_name)
             legend["measured"] = _line(top, time, measured, **MEASURED_STYLE)
             legend["truth"] = _line(top, time, truth, **TRUTH_STYLE)
-            top.set_title(axis_label(quantity, unit), fontsize=9)
+            _panel_title(top, axis_label(quantity, unit))
             legend["measured - truth"] = _line(bottom, time, measured - truth, color="tab:red",
                                                linewidth=0.8, alpha=0.7)
             if bias_name in signals:
                 legend["bias (truth)"] = _line(bottom, time, _signal(signals, units, bias_name)[0],
                                                color="black", linestyle="--", linewidth=1.1, zorder=3)
-            bottom.set_title(axis_label(f"{quantity}: measured - truth", unit), fontsize=9)
+            _panel_title(bottom, axis_label(f"{quantity}: measured - truth", unit))
         for column in range(len(group), 3):
             axes[2 * g, column].set_visible(False)
             axes[2 * g + 1, column].set_visible(False)
@@ -322,7 +328,7 @@ def write_plots(folder: Path, time: np.ndarray, signals: dict[str, np.ndarray],
             fig, ((ax,),) = _grid(1, 1, panel=(6.0, 2.6), left=0.85, top=0.35, bottom=0.55)
             values, unit = _signal(signals, units, name)
             _line(ax, time, values, linewidth=1.0)
-            ax.set_title(f"{caption}  {title}", fontsize=9)
+            _panel_title(ax, f"{caption}  {title}")
             ax.set_ylabel(axis_label(QUANTITIES[name], unit))
             ax.set_xlabel("time (s)")
             ax.grid(True, alpha=0.3)
