@@ -9,7 +9,6 @@ or changes its unit (the binary still works: it addresses variables by value ref
 from __future__ import annotations
 
 import re
-import shutil
 import subprocess
 import sys
 import zipfile

@@ -98,8 +98,9 @@ def test_an_undamaged_folder_reads_back_and_plots(original, tmp_path):
     assert np.array_equal(time_s, TIME) and units == UNITS
     for name, values in SIGNALS.items():
         assert np.array_equal(signals[name], values)  # repr of floats in the CSV: exact
+    # No sensors.png: the folder has truths (alpha, q) but no IMU reading to compare them with.
     assert [p.name for p in write_plots(tmp_path, time_s, signals, units)] == [
-        "fig06_alpha.png", "fig08_pitch_rate.png", "states.png", "sensors.png"]
+        "fig06_alpha.png", "fig08_pitch_rate.png", "states.png"]
 
 
 @pytest.mark.parametrize("content, expected", [
