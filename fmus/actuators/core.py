@@ -62,6 +62,13 @@ class ChannelParameters:
     def rate_unit(self) -> str:
         return f"{self.unit}/s"
 
+    @property
+    def rest_position_limits(self) -> tuple[float, float]:
+        """The positions the channel can rest at: K u for a command u within the position limits,
+        and within the stops (rad or N). A trim's control positions must lie here."""
+        return (max(self.position_min, self.gain * self.position_min),
+                min(self.position_max, self.gain * self.position_max))
+
     def validate(self) -> "ChannelParameters":
         """Raise ParameterError naming the first non-physical parameter; return self if all are fine."""
         inf = math.inf
@@ -162,9 +169,7 @@ class ActuatorChannel:
     def reset_to_position(self, position: float) -> None:
         """Put the channel at rest at `position`; the command history is taken as position / gain."""
         p = self.params
-        # Reachable rest positions: K u for a command u within the limits, and within the stops.
-        low = max(p.position_min, p.gain * p.position_min)
-        high = min(p.position_max, p.gain * p.position_max)
+        low, high = p.rest_position_limits
         check_range(ParameterError, f"{p.name}_initial_position", position, low, high, p.unit)
         self.reset_to_command(position / p.gain)
 

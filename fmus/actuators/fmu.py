@@ -10,7 +10,8 @@ and two switches: transport_delay (pure delay instead of Pade), initial_position
 from __future__ import annotations
 
 from ..common.fmi_frame import SuiteSlave
-from .core import PADE, PARAMETER_FIELDS, TABLE_1, TRANSPORT, ActuatorSystem, ChannelParameters
+from .core import PARAMETER_FIELDS, TABLE_1, ActuatorSystem, ChannelParameters
+from .parameters import PARAMETER_DEFAULTS, actuators_from_parameters, rest_position
 
 _PARAMETER_TEXT = {
     "position_min": "lower position limit (Table 1)",
@@ -29,9 +30,6 @@ def _parameter_unit(p: ChannelParameters, field: str) -> str:
             "gain": "1"}.get(field, p.unit)
 
 
-def _rest_position(p: ChannelParameters) -> float:
-    return min(max(0.0, p.position_min), p.position_max)
-
 
 class Actuators(SuiteSlave):
     author = "f16sim"
@@ -44,38 +42,37 @@ class Actuators(SuiteSlave):
         self._system: ActuatorSystem | None = None
         self._commands = [f"{p.name}_cmd" for p in TABLE_1]
         for p in TABLE_1:
-            self.declare_input(f"{p.name}_cmd", _rest_position(p), p.unit,
+            self.declare_input(f"{p.name}_cmd", rest_position(p), p.unit,
                                f"{p.name} command; clipped to "
                                f"[{p.name}_position_min, {p.name}_position_max]")
         for p in TABLE_1:
-            self.declare_output(p.name, _rest_position(p), p.unit, f"achieved {p.name} position")
+            self.declare_output(p.name, rest_position(p), p.unit, f"achieved {p.name} position")
             self.declare_output(f"{p.name}_rate", 0.0, p.rate_unit, f"achieved {p.name} rate")
         for p in TABLE_1:
             for field in PARAMETER_FIELDS:
-                self.declare_parameter(f"{p.name}_{field}", getattr(p, field),
+                self.declare_parameter(f"{p.name}_{field}", PARAMETER_DEFAULTS[f"{p.name}_{field}"],
                                        _parameter_unit(p, field), f"{p.name}: {_PARAMETER_TEXT[field]}",
                                        min=_PHYSICAL_MIN.get(field))
-            self.declare_parameter(f"{p.name}_initial_position", _rest_position(p), p.unit,
+            self.declare_parameter(f"{p.name}_initial_position",
+                                   PARAMETER_DEFAULTS[f"{p.name}_initial_position"], p.unit,
                                    f"{p.name}: position at rest at t = 0 "
                                    "(used when initial_position_from_command is false)")
-        self.declare_parameter("initial_position_from_command", True, "1",
+        self.declare_parameter("initial_position_from_command",
+                               PARAMETER_DEFAULTS["initial_position_from_command"], "1",
                                "true: each channel starts at rest at its command at t = 0 "
                                "(clipped); false: at its <channel>_initial_position")
-        self.declare_parameter("transport_delay", False, "1",
+        self.declare_parameter("transport_delay", PARAMETER_DEFAULTS["transport_delay"], "1",
                                "false: first-order Pade delay (document eq 19); "
                                "true: pure transport delay (ring buffer; needs a constant step)")
 
     def initialize_model(self) -> None:
-        params = tuple(
-            ChannelParameters(p.name, p.unit,
-                              **{f: float(getattr(self, f"{p.name}_{f}")) for f in PARAMETER_FIELDS})
-            for p in TABLE_1)
-        self._system = ActuatorSystem(params, TRANSPORT if self.transport_delay else PADE)
+        setup = actuators_from_parameters({name: getattr(self, name) for name in PARAMETER_DEFAULTS})
+        self._system = ActuatorSystem(setup.channels, setup.delay_model)
         self._outputs = [(c, c.params.name, f"{c.params.name}_rate") for c in self._system.channels]
-        if self.initial_position_from_command:
+        if setup.initial_position_from_command:
             self._system.reset_to_commands(self.values(self._commands))
         else:
-            self._system.reset_to_positions(self.values(f"{p.name}_initial_position" for p in TABLE_1))
+            self._system.reset_to_positions(setup.initial_positions)
         self._publish()
 
     def step_model(self, current_time: float, step_size: float) -> None:

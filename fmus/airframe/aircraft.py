@@ -18,6 +18,7 @@ mass data, thrust = the thrust input) and `nasa_f16.nasa_f16_aircraft` (NASA's D
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -42,6 +43,8 @@ class Aircraft:
     engine_y: float
     engine_z: float
     nozzle_loss: float  # zeta_f of eqs 74-76 (-)
+    wing_span: float  # b, the reference span of the aerodynamic data (m); the Environment's gust
+    #                   filters take the same b (orchestrator/system.py, the wingspan binding)
     aerodynamics: AerodynamicLoads
     engine: EngineThrust
     uses_throttle: bool  # True: the engine thrust comes from the throttle input, not the thrust input
@@ -59,6 +62,8 @@ class Aircraft:
         check_range(ParameterError, "nozzle_loss", self.nozzle_loss, 0.0, 1.0, "1")
         for name in ("engine_x", "engine_y", "engine_z"):
             check_finite(ParameterError, name, getattr(self, name), "a finite number")
+        check_range(ParameterError, "wing_span", self.wing_span, 0.0, math.inf, "m", low_open=True,
+                    high_open=True)
         return self
 
 
@@ -108,6 +113,7 @@ def document_aircraft(ac: AircraftData) -> Aircraft:
     ac.validate()
     return Aircraft(name="document", mass=ac.mass, Ixx=ac.Ixx, Iyy=ac.Iyy, Izz=ac.Izz, Ixz=ac.Ixz,
                     engine_x=ac.engine_x, engine_y=ac.engine_y, engine_z=ac.engine_z,
-                    nozzle_loss=ac.nozzle_loss, aerodynamics=linear_aerodynamics(ac),
+                    nozzle_loss=ac.nozzle_loss, wing_span=ac.wing_span,
+                    aerodynamics=linear_aerodynamics(ac),
                     engine=_thrust_input, uses_throttle=False,
                     recipe=(document_aircraft, (ac,))).validate()

@@ -21,11 +21,10 @@ from operator import attrgetter
 from pythonfmu.enums import Fmi2Status
 
 from ..common.fmi_frame import SuiteSlave
-from .aircraft_data import F16_DOCUMENT, FIELD_NAMES, FIELD_TEXT, FIELD_UNITS, STANDARD_GRAVITY, AircraftData
-from .core import (DEFAULT_INPUTS, INPUT_NAMES, MAX_INTERNAL_STEP, OUTPUT_NAMES, AirframeModel,
-                   InitialCondition)
-from .data_sets import NASA_F16_SHARED_FIELDS, build_aircraft
-from .nasa_f16 import REFERENCE_CG
+from .aircraft_data import FIELD_NAMES, FIELD_TEXT, FIELD_UNITS
+from .core import DEFAULT_INPUTS, INPUT_NAMES, OUTPUT_NAMES, AirframeModel
+from .data_sets import NASA_F16_SHARED_FIELDS
+from .parameters import INITIAL_FIELDS, PARAMETER_DEFAULTS, airframe_from_parameters
 
 # name -> (unit, description, min, max)
 INPUTS: dict[str, tuple[str, str, float | None, float | None]] = {
@@ -120,6 +119,7 @@ INITIAL: dict[str, tuple[str, str]] = {
     "y_E": ("m", "east position (section 11: 0)"),
     "z_D": ("m", "down position; section 11's (0, 0, 10) read as h = 10 m, so z_D = -10"),
 }
+assert tuple(INITIAL) == INITIAL_FIELDS
 _INITIAL_LIMITS = {"airspeed": (0.0, None), "alpha": (-math.pi, math.pi), "beta": (-math.pi / 2, math.pi / 2),
                    "theta": (-math.pi / 2, math.pi / 2)}
 _AIRCRAFT_MIN = {"mass": 0.0, "Ixx": 0.0, "Iyy": 0.0, "Izz": 0.0, "wing_area": 0.0,
@@ -150,40 +150,38 @@ class Airframe(SuiteSlave):
             self.declare_output(name, value, unit, text)
         self.declare_output("below_ground", False, "1",
                             "true when altitude < 0 (no ground model; a warning is logged once)")
-        self.declare_parameter("aircraft", "document", "1",
+        default = PARAMETER_DEFAULTS
+        self.declare_parameter("aircraft", default["aircraft"], "1",
                                "aircraft data set: 'document' (the report's Table 2 derivatives and "
                                "section 11 mass data) or 'nasa_f16' (NASA's DaveML F-16: nonlinear "
                                "aero tables, engine from the throttle input, mass properties)")
-        self.declare_parameter("aero_model", "", "1",
+        self.declare_parameter("aero_model", default["aero_model"], "1",
                                "aircraft = nasa_f16: path of another ANSI/AIAA S-119 (DaveML) "
                                "aerodynamic model with the same standard variable names; empty: "
                                "the bundled F16_aero.dml")
-        self.declare_parameter("cg_position", REFERENCE_CG, "1",
+        self.declare_parameter("cg_position", default["cg_position"], "1",
                                "aircraft = nasa_f16: CG position in fractions of the MAC (0.35 = "
                                "the moment reference centre of the NASA data)", min=0.0, max=1.0)
         for name in FIELD_NAMES:
             applies = "" if name in NASA_F16_SHARED_FIELDS else "; aircraft = document only"
-            self.declare_parameter(name, getattr(F16_DOCUMENT, name), FIELD_UNITS[name],
+            self.declare_parameter(name, default[name], FIELD_UNITS[name],
                                    FIELD_TEXT[name] + applies, min=_AIRCRAFT_MIN.get(name),
                                    max=_AIRCRAFT_MAX.get(name))
-        self.declare_parameter("gravity", STANDARD_GRAVITY, "m/s2",
+        self.declare_parameter("gravity", default["gravity"], "m/s2",
                                "gravitational acceleration g (standard 9.80665; the document's "
                                "section 11 uses 9.80)", min=0.0)
-        default = InitialCondition()
         for field, (unit, text) in INITIAL.items():
             low, high = _INITIAL_LIMITS.get(field, (None, None))
-            self.declare_parameter(f"initial_{field}", getattr(default, field), unit,
+            self.declare_parameter(f"initial_{field}", default[f"initial_{field}"], unit,
                                    f"initial condition: {text}", min=low, max=high)
-        self.declare_parameter("max_internal_step", MAX_INTERNAL_STEP, "s",
+        self.declare_parameter("max_internal_step", default["max_internal_step"], "s",
                                "largest RK4 step; longer communication steps are sub-stepped "
                                "(section 11: 1 ms)", min=0.0)
 
     def initialize_model(self) -> None:
-        data = AircraftData(**{name: float(getattr(self, name)) for name in FIELD_NAMES})
-        aircraft = build_aircraft(str(self.aircraft), data, float(self.cg_position), str(self.aero_model))
-        initial = InitialCondition(**{f: float(getattr(self, f"initial_{f}")) for f in INITIAL})
-        self._model = AirframeModel(aircraft, initial, float(self.gravity),
-                                    _input_values(self), float(self.max_internal_step))
+        setup = airframe_from_parameters({name: getattr(self, name) for name in PARAMETER_DEFAULTS})
+        self._model = AirframeModel(setup.aircraft, setup.initial, setup.gravity,
+                                    _input_values(self), setup.max_internal_step)
         self._reported_below_ground = False
         self._publish(0.0)
 

@@ -196,12 +196,13 @@ def nasa_f16_aircraft(cg_position: float = REFERENCE_CG, aero_model: str | Path 
     engine_position: the thrust point relative to the CG (m), for the vectored-thrust moment.
     """
     mass = mass_properties(cg_position)
-    aerodynamics, _ = table_aerodynamics(Path(aero_model) if aero_model else AERO_FILE,
+    aerodynamics, (_, span, _) = table_aerodynamics(Path(aero_model) if aero_model else AERO_FILE,
                                          mass["cg_from_mrc"])
     x, y, z = engine_position
     return Aircraft(name="nasa_f16", mass=mass["mass"], Ixx=mass["Ixx"], Iyy=mass["Iyy"],
                     Izz=mass["Izz"], Ixz=mass["Ixz"], engine_x=x, engine_y=y, engine_z=z,
-                    nozzle_loss=nozzle_loss, aerodynamics=aerodynamics, engine=table_engine(),
+                    nozzle_loss=nozzle_loss, wing_span=span, aerodynamics=aerodynamics,
+                    engine=table_engine(),
                     uses_throttle=True,
                     recipe=(nasa_f16_aircraft, (cg_position, aero_model, engine_position, nozzle_loss))
                     ).validate()
