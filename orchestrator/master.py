@@ -21,7 +21,7 @@ import math
 import signal
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from operator import itemgetter
 from pathlib import Path
 from typing import Callable
@@ -30,7 +30,7 @@ import numpy as np
 
 from ..fmus.build import FMU_FOLDERS
 from .fmu_instance import FmuError, FmuInstance
-from .system import COMMANDS, SystemDescription
+from .system import COMMANDS, BindingError, SystemDescription, bound_parameters
 
 SCHEMES = ("gauss-seidel", "jacobi")
 WARNING = 1  # fmi2Warning: a status above it is a failure
@@ -52,6 +52,13 @@ class FmiComponent:
         self.name = name
         self.instance = FmuInstance(fmu_path, instance_name=name)
         self.variables = self.instance.variables
+
+    def parameter_defaults(self) -> dict:
+        """Parameter name -> start value, as the FMU's modelDescription.xml declares it."""
+        convert = {"Real": float, "Integer": int, "Boolean": lambda text: text in ("true", "1"),
+                   "String": str}
+        return {v.name: convert[v.type](v.start) for v in self.variables.values()
+                if v.causality == "parameter" and v.start is not None}
 
     def initialize(self, parameters: dict, inputs: dict, start_time: float) -> None:
         try:
@@ -125,6 +132,12 @@ class InProcessComponent:
         self.slave = self._facade(instance_name=name, resources=None)
         self.variables = {v.name: v for v in self.slave.vars.values()}
         self._binding = None
+        self._defaults = {v.name: getattr(self.slave, v.name) for v in self.variables.values()
+                          if v.causality.name == "parameter"}
+
+    def parameter_defaults(self) -> dict:
+        """Parameter name -> start value, as the facade declares it."""
+        return dict(self._defaults)
 
     def reset(self) -> None:
         """As fmi2Reset in pythonfmu: a new facade object, bound as the old one was."""
@@ -185,6 +198,9 @@ class RunResult:
     failed: bool
     wall_time: float
     steps: int
+    # Per component, every parameter value it received: its declared default, or the value the
+    # system description, the caller or a binding gave it (orchestrator/system.py). run.json.
+    parameters: dict[str, dict] = field(default_factory=dict)
 
     @property
     def real_time_factor(self) -> float:
@@ -214,7 +230,10 @@ def simulate(system: SystemDescription, fmu_paths: dict[str, Path] | None, *,
 
     fmu_paths: model name -> .fmu (mode "fmi"); ignored in mode "monolithic".
     commands: command name -> function of t (SI); a connection "Commands.<name>" feeds it.
-    parameters: per component, extra parameter values (over the system description's).
+    parameters: per component, extra parameter values (over the system description's); the
+    system's parameter bindings are applied on top (system.bound_parameters; a contradicting or
+    refused value raises StepFailure naming the component). RunResult.parameters records every
+    parameter value each component received.
     record: per component, the outputs to record (default: every Real output).
     stop_conditions: checked after every step; stop_on_nan: stop when a recorded value is NaN.
     A failure part-way returns what was recorded, with the reason and the time.
@@ -240,6 +259,10 @@ def simulate(system: SystemDescription, fmu_paths: dict[str, Path] | None, *,
         if mode != "fmi" or missing:
             raise ValueError(f"instances: expected an FmiComponent for every component in mode 'fmi'; "
                              f"mode = {mode!r}, missing: {', '.join(missing) or 'none'}")
+    try:
+        given = bound_parameters(system, parameters)
+    except BindingError as exc:
+        raise StepFailure(exc.component, str(exc)) from exc
     components = {}
     try:
         for name, model in system.components.items():
@@ -249,7 +272,7 @@ def simulate(system: SystemDescription, fmu_paths: dict[str, Path] | None, *,
             else:
                 components[name] = (FmiComponent(name, fmu_paths[model]) if mode == "fmi"
                                      else InProcessComponent(name, model))
-        return _run(system, components, n_steps, step, start_time, commands, parameters or {},
+        return _run(system, components, n_steps, step, start_time, commands, given,
                     record, decimation, stop_conditions, stop_on_nan, scheme, progress,
                     consistent_initialization)
     finally:
@@ -317,8 +340,7 @@ def _run(system, components, n_steps, h, t0, commands, parameters, record, decim
         inputs = {c.target_variable: bus[position[(c.source_component, c.source_variable)]]
                   for c in system.inputs_of(name)}
         used[name] = {k: v for k, v in inputs.items() if v is not None}
-        components[name].initialize({**system.parameters.get(name, {}), **parameters.get(name, {})},
-                                    used[name], t0)
+        components[name].initialize(parameters[name], used[name], t0)
         first, end = spans[name]
         bus[first:end] = components[name].get_live()
 
@@ -402,8 +424,9 @@ def _run(system, components, n_steps, h, t0, commands, parameters, record, decim
     for name in signal_names:
         comp, var = name.split(".", 1)
         units[name] = _unit(components.get(comp), var)
+    received = {name: {**components[name].parameter_defaults(), **parameters[name]} for name in order}
     return RunResult(times[:rows].copy(), {n: data[:rows, j].copy() for j, n in enumerate(signal_names)},
-                     units, stop_reason, t, failed, wall, k + 1 if not failed else k)
+                     units, stop_reason, t, failed, wall, k + 1 if not failed else k, received)
 
 
 def _gatherer(plan: list[int]):

@@ -53,6 +53,7 @@ def run_scenario(which: str | Path | scenarios.Scenario, out: Path | None = None
     if folder.exists() and any(folder.iterdir()) and out is None:
         folder = folder.with_name(folder.name + f"-{time.monotonic_ns() % 10**6}")
     info = {"scenario": sc.resolved(), "mode": mode, "started_utc": started.isoformat(),
+            "parameters": result.parameters,  # every value each FMU received (system.py, bindings)
             "seeds": {f"{c}.{k}": v for c, ps in sc.parameters.items() for k, v in ps.items()
                       if "seed" in k},
             "fmu_source_digests": digests, "fmu_export_libraries": libraries, "versions": _versions(),

@@ -234,6 +234,7 @@ def from_dict(data: dict, base_dir: Path = Path("."), default_name: str = "scena
             known = sorted(n for n, x in variables[component].items() if x.causality.name == "parameter")
             raise ScenarioError(f"{where}: {component} has no parameter {name!r}; "
                                 f"its parameters: {', '.join(known)}")
+        _refuse_bound(system, component, name, where)
         parameters[component][name] = _parameter_value(where, v, value)
 
     if "aircraft" in data:
@@ -274,8 +275,8 @@ def from_dict(data: dict, base_dir: Path = Path("."), default_name: str = "scena
         for key, value in _table(f"parameters.{component}", table).items():
             set_parameter(component, key, value, f"parameters.{component}.{key}")
 
-    trim_controls = _trim(data.get("trim"), parameters, set_parameter) if trimmed else None
-    commands = _commands(data, base_dir, parameters["Airframe"], trim_controls)
+    trim_commands = _trim(data.get("trim"), parameters, set_parameter) if trimmed else None
+    commands = _commands(data, base_dir, parameters["Airframe"], trim_commands)
 
     recording = _table("recording", data.get("recording", {}))
     _check_keys("recording.", recording, {"decimation", "signals"})
@@ -317,12 +318,25 @@ def from_dict(data: dict, base_dir: Path = Path("."), default_name: str = "scena
 
         campaign = campaign_spec(_table("campaign", data.get("campaign", {})),
                                  _table("dispersions", data.get("dispersions", {})), variables, signals)
+    for d in campaign.dispersions if campaign else ():
+        component, _, name = d.key.partition(".")
+        _refuse_bound(system, component, name, f"dispersions.{d.key}")
     _check_aircraft_parameters(parameters["Airframe"], campaign)
     return Scenario(
         name=str(data.get("name", default_name)), description=str(data.get("description", "")),
         duration=duration, step=step, scheme=scheme, system=system, parameters=parameters,
         commands=commands, decimation=decimation, signals=signals, stop_conditions=conditions,
         stop_on_nan=bool(stop.get("nan", True)), source=data, campaign=campaign)
+
+
+def _refuse_bound(system: SystemDescription, component: str, name: str, where: str) -> None:
+    """A parameter the system derives from another component's (a binding) is not set or
+    dispersed by a scenario: its value would contradict the binding, or repeat it."""
+    binding = system.binding_of(component, name)
+    if binding is not None:
+        raise ScenarioError(f"{where}: {binding.target} is bound to {binding.description}, derived "
+                            f"from the {binding.source} parameters (docs/master.md, \"Parameter "
+                            f"bindings\"); set or disperse those instead")
 
 
 def _check_aircraft_parameters(airframe: dict, campaign) -> None:
@@ -371,11 +385,12 @@ def _with_controller(table, system: SystemDescription) -> SystemDescription:
 
 
 def _trim(table, parameters: dict[str, dict], set_parameter) -> dict[str, float]:
-    """Trim for the [trim] condition with the scenario's airframe parameters; set the Airframe's
-    initial state and the Actuators' initial positions to it; return the trim positions (SI)."""
-    from ..fmus.airframe.aircraft_data import F16_DOCUMENT, FIELD_NAMES, STANDARD_GRAVITY, AircraftData
-    from ..fmus.airframe.data_sets import build_aircraft
-    from ..fmus.airframe.nasa_f16 import REFERENCE_CG
+    """Trim for the [trim] condition with the scenario's Airframe and Actuators parameters (the
+    aircraft, gravity, the actuators' limits and gains: the models the FMUs will build from the
+    same values); set the Airframe's initial state and the Actuators' initial positions to it;
+    return the commands that hold it (SI)."""
+    from ..fmus.actuators.parameters import actuator_channels_from_parameters
+    from ..fmus.airframe.parameters import airframe_from_parameters
     from ..fmus.common.errors import ParameterError
     from .trim import FlightCondition, TrimError, trim
 
@@ -386,12 +401,10 @@ def _trim(table, parameters: dict[str, dict], set_parameter) -> dict[str, float]
         if key not in table:
             raise ScenarioError(f"trim.{key}: missing (required with initial_condition = \"trim\")")
     condition = {TRIM_KEYS[k][0]: _number(f"trim.{k}", v) * TRIM_KEYS[k][1] for k, v in table.items()}
-    airframe = parameters["Airframe"]
     try:
-        data = AircraftData(**{f: airframe.get(f, getattr(F16_DOCUMENT, f)) for f in FIELD_NAMES})
-        aircraft = build_aircraft(airframe.get("aircraft", "document"), data,
-                                  airframe.get("cg_position", REFERENCE_CG), airframe.get("aero_model", ""))
-        result = trim(FlightCondition(**condition), aircraft, airframe.get("gravity", STANDARD_GRAVITY))
+        airframe = airframe_from_parameters(parameters["Airframe"])
+        actuators = actuator_channels_from_parameters(parameters["Actuators"])
+        result = trim(FlightCondition(**condition), airframe.aircraft, airframe.gravity, actuators)
     except (TrimError, ParameterError) as exc:
         raise ScenarioError(f"trim: {exc}") from None
     ic = result.initial_condition()
@@ -403,18 +416,18 @@ def _trim(table, parameters: dict[str, dict], set_parameter) -> dict[str, float]
     set_parameter("Actuators", "initial_position_from_command", False, "trim")
     for channel in ACTUATOR_CHANNELS:
         set_parameter("Actuators", f"{channel}_initial_position", result.controls[channel], "trim")
-    return result.controls
+    return result.commands()
 
 
 def _commands(data: dict, base_dir: Path, airframe_parameters: dict,
-              trim_controls: dict[str, float] | None = None) -> dict[str, Profile]:
+              trim_commands: dict[str, float] | None = None) -> dict[str, Profile]:
     """Base commands (constant) plus the profiles of [commands], per command channel, in SI."""
     aircraft = airframe_parameters.get("aircraft", "document")
-    base_kind = data.get("base_commands", "document" if trim_controls is None else "trim")
+    base_kind = data.get("base_commands", "document" if trim_commands is None else "trim")
     if base_kind == "trim":
-        if trim_controls is None:
+        if trim_commands is None:
             raise ScenarioError('base_commands = "trim": needs initial_condition = "trim"')
-        base = {"throttle": 0.0, **trim_controls}
+        base = {"throttle": 0.0, **trim_commands}
     elif base_kind == "document" and aircraft != "document":
         raise ScenarioError(f'base_commands = "document": the document\'s set-up commands are those of '
                             f'the document aircraft, not of aircraft = {aircraft!r}; use '

@@ -11,8 +11,10 @@ The archive holds
   DefaultExperiment (start, stop, and the 1 ms step as libcosim's fixed-step annotation);
 - resources/<Model>.fmu: the FMUs, built from the current sources;
 - resources/<Component>.ssv: one parameter set per component, bound to it (names are the FMU's
-  variable names: libcosim ignores a binding's prefix): the scenario's parameter values and the
-  command inputs. SSP has no signal sources, so the scenario's command profiles
+  variable names: libcosim ignores a binding's prefix): the scenario's parameter values, the
+  values of the system's parameter bindings (SSP 1.0 has no expressions between components, so
+  the Environment's wingspan is written as the aircraft's span it is bound to) and the command
+  inputs. SSP has no signal sources, so the scenario's command profiles
   enter as the start values of the inputs they feed (Actuators.<channel>_cmd): only scenarios
   whose commands are constant can be exported (the document scenario's are).
 
@@ -33,7 +35,7 @@ from fmpy import read_model_description
 
 from ..fmus.build import DEFAULT_BUILD_DIR, build_fmu
 from ..fmus.common.units import BASE_UNIT_EXPONENTS
-from .system import COMMANDS, SystemDescription
+from .system import COMMANDS, BindingError, SystemDescription, bound_parameters
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -62,9 +64,13 @@ def constant_command_values(commands: dict, duration: float, step: float) -> dic
 
 def parameter_values(system: SystemDescription, parameters: dict[str, dict],
                      command_values: dict[str, float]) -> dict[str, dict]:
-    """Per component: the values the parameter set binds (system, scenario, command inputs)."""
-    bound = {name: {**system.parameters.get(name, {}), **parameters.get(name, {})}
-             for name in system.components}
+    """Per component: the values the parameter set binds (system, scenario, the system's parameter
+    bindings, command inputs). SSP 1.0 has no expression bindings between components: a bound
+    parameter (the Environment's wingspan, from the aircraft) is written as its derived value."""
+    try:
+        bound = bound_parameters(system, parameters)
+    except BindingError as exc:
+        raise ExportError(f"{exc.component}: {exc}") from None
     for c in system.connections:
         if c.source_component == COMMANDS:
             if c.source_variable not in command_values:

@@ -1,12 +1,21 @@
 """The system description: which FMUs, their parameters, how they are wired. One source for all.
 
-The master, the monolithic reference mode and (later) the SSP export all read this description.
+The master (FMI and in-process modes), the SSP export and campaigns all read this description.
 A connection joins an output of one component to an input of another, both by FMI variable name.
 The scenario's command profiles act as the outputs of a pseudo-component `Commands`.
+
+A parameter binding derives a parameter of one component from the parameters of another: the
+Environment's gust-filter wingspan is the Airframe's aircraft span. `bound_parameters` applies
+the bindings to the values a run gives (system description, scenario, campaign draws), so every
+consumer sees the same derived value; a given value that contradicts a binding is refused.
+`resolved_parameters` adds every FMU's defaults: the values each FMU receives (run.json).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Callable, Mapping
 
 COMMANDS = "Commands"  # pseudo-component: the scenario's open-loop command profiles
 
@@ -33,13 +42,48 @@ class Connection:
         return self.target.split(".", 1)[1]
 
 
+@dataclass(frozen=True)
+class ParameterBinding:
+    """target ("Component.parameter") = derive(the parameter values given to `source`).
+
+    derive receives the source component's given values only (not its defaults): it fills the
+    defaults itself, from the FMU's own declarations (e.g. fmus/airframe/parameters.py). It must
+    be a module-level function (picklable) and deterministic.
+    """
+
+    target: str
+    source: str  # a component name
+    derive: Callable[[Mapping[str, object]], object]
+    description: str  # what the bound value is, for error messages and the docs
+
+    @property
+    def target_component(self) -> str:
+        return self.target.split(".", 1)[0]
+
+    @property
+    def target_parameter(self) -> str:
+        return self.target.split(".", 1)[1]
+
+
+class BindingError(ValueError):
+    """A binding that cannot be applied: a given value contradicts it (the message names both), or
+    the source component's values are refused (the source's own message). `component`: the
+    component whose values are at fault."""
+
+    def __init__(self, message: str, component: str):
+        super().__init__(message)
+        self.component = component
+
+
 @dataclass
 class SystemDescription:
-    """Components (instance name -> FMU model name) in Gauss-Seidel order, connections, parameters."""
+    """Components (instance name -> FMU model name) in Gauss-Seidel order, connections, parameters
+    and parameter bindings."""
 
     components: dict[str, str]
     connections: list[Connection]
     parameters: dict[str, dict[str, float | int | bool]] = field(default_factory=dict)
+    bindings: list[ParameterBinding] = field(default_factory=list)
 
     @property
     def order(self) -> list[str]:
@@ -48,13 +92,96 @@ class SystemDescription:
     def inputs_of(self, component: str) -> list[Connection]:
         return [c for c in self.connections if c.target_component == component]
 
+    def binding_of(self, component: str, parameter: str) -> ParameterBinding | None:
+        return next((b for b in self.bindings if b.target == f"{component}.{parameter}"), None)
+
     def restricted_to(self, present: set[str]) -> "SystemDescription":
         """The same system with only the `present` components (and the command pseudo-component)."""
         keep = present | {COMMANDS}
         return SystemDescription(
             {k: v for k, v in self.components.items() if k in present},
             [c for c in self.connections if c.source_component in keep and c.target_component in keep],
-            {k: v for k, v in self.parameters.items() if k in present})
+            {k: v for k, v in self.parameters.items() if k in present},
+            [b for b in self.bindings if b.source in present and b.target_component in present])
+
+
+def bound_parameters(system: SystemDescription,
+                     overrides: Mapping[str, Mapping[str, object]] | None = None) -> dict[str, dict]:
+    """Per component, the parameter values it is given: the system description's, then
+    `overrides` (a scenario's values, a campaign run's draws), then each binding's derived value.
+
+    A bound parameter that the system or the overrides also set is accepted only if it equals the
+    derived value (to 1e-9 relative: a value written back from a run record); otherwise
+    BindingError, naming both. Source values that the derivation refuses (a ValueError, e.g. the
+    Airframe's mass = -5) raise BindingError with the derivation's message and the source's name.
+    """
+    overrides = overrides or {}
+    given = {name: {**system.parameters.get(name, {}), **overrides.get(name, {})}
+             for name in system.components}
+    for binding in system.bindings:
+        try:
+            value = binding.derive(given[binding.source])
+        except ValueError as exc:
+            raise BindingError(str(exc), binding.source) from exc
+        target = given[binding.target_component]
+        name = binding.target_parameter
+        if name in target and not _same(target[name], value):
+            raise BindingError(
+                f"{binding.target} = {target[name]!r} contradicts its binding: it is "
+                f"{binding.description}, {value!r} from the {binding.source} parameters; "
+                f"set those instead, or leave {binding.target} out", binding.target_component)
+        target[name] = value
+    return given
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool):
+        return math.isclose(a, b, rel_tol=1e-9, abs_tol=0.0)
+    return a == b
+
+
+def resolved_parameters(system: SystemDescription,
+                        overrides: Mapping[str, Mapping[str, object]] | None = None,
+                        defaults: Mapping[str, Mapping[str, object]] | None = None) -> dict[str, dict]:
+    """Every parameter of every component with the value it receives: its FMU's declared default
+    (`defaults` per component, else the suite facade's, `parameter_defaults`) under
+    `bound_parameters(system, overrides)`. What run.json records."""
+    given = bound_parameters(system, overrides)
+    return {name: {**(defaults[name] if defaults and name in defaults else parameter_defaults(model)),
+                   **given[name]}
+            for name, model in system.components.items()}
+
+
+@lru_cache(maxsize=None)
+def _facade_parameter_defaults(model: str) -> tuple[tuple[str, object], ...]:
+    from ..fmus.build import FMU_FOLDERS
+
+    if model not in FMU_FOLDERS:
+        raise InterfaceError(f"{model!r}: not an FMU of this suite ({', '.join(FMU_FOLDERS)})")
+    slave = _facade(model)(instance_name="parameter-defaults")
+    return tuple((v.name, getattr(slave, v.name)) for v in slave.vars.values()
+                 if v.causality.name == "parameter")
+
+
+def parameter_defaults(model: str) -> dict[str, object]:
+    """Parameter name -> declared start value of a suite FMU (from its facade, without building)."""
+    return dict(_facade_parameter_defaults(model))
+
+
+def _facade(model: str):
+    """The pythonfmu facade class of a suite FMU (fmus/<folder>/fmu.py)."""
+    import importlib
+
+    from ..fmus.build import FMU_FOLDERS
+
+    return getattr(importlib.import_module(f"f16sim.fmus.{FMU_FOLDERS[model]}.fmu"), model)
+
+
+def aircraft_wing_span(airframe_parameters: Mapping[str, object]) -> float:
+    """The wingspan binding's derivation: b (m) of the aircraft the Airframe parameters select."""
+    from ..fmus.airframe.parameters import wing_span_from_parameters
+
+    return wing_span_from_parameters(airframe_parameters)
 
 
 ACTUATOR_CHANNELS = ("aileron", "elevator", "rudder", "nozzle_yaw", "nozzle_pitch", "thrust")
@@ -85,7 +212,11 @@ def f16_system() -> SystemDescription:
     return SystemDescription(
         components={"Actuators": "Actuators", "Environment": "Environment",
                     "Airframe": "Airframe", "Sensors": "Sensors"},
-        connections=connections)
+        connections=connections,
+        bindings=[ParameterBinding(
+            "Environment.wingspan", "Airframe", aircraft_wing_span,
+            "the aircraft's wing span b (the document's wing_span; nasa_f16: the DaveML "
+            "reference span, 9.144 m)")])
 
 
 # -- a controller plugged between the sensors and the actuators (issue 9) ---------------------------
@@ -111,15 +242,12 @@ def interface_of(model: str, fmu_path=None) -> dict[str, Port]:
         md = read_model_description(str(fmu_path))
         return {v.name: Port(v.causality, (v.declaredType.unit if v.declaredType is not None and v.unit is None
                                            else v.unit) or "") for v in md.modelVariables}
-    import importlib
-
     from ..fmus.build import FMU_FOLDERS
 
     if model not in FMU_FOLDERS:
         raise InterfaceError(f"controller model {model!r}: not an FMU of this suite "
                              f"({', '.join(FMU_FOLDERS)}); give its .fmu path")
-    facade = getattr(importlib.import_module(f"f16sim.fmus.{FMU_FOLDERS[model]}.fmu"), model)
-    slave = facade(instance_name="interface-check")
+    slave = _facade(model)(instance_name="interface-check")
     return {v.name: Port(v.causality.name, slave.unit_of(v.name) or "") for v in slave.vars.values()}
 
 
@@ -202,7 +330,8 @@ def with_controller(system: SystemDescription, model: str, inputs: dict[str, str
     merged = {k: dict(v) for k, v in system.parameters.items()}
     if parameters:
         merged[name] = dict(parameters)
-    return SystemDescription({**system.components, name: model}, connections, merged)
+    return SystemDescription({**system.components, name: model}, connections, merged,
+                             list(system.bindings))
 
 
 def example_controller_mapping() -> tuple[dict[str, str], dict[str, str]]:

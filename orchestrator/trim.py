@@ -22,14 +22,17 @@ Equations (8), all zero at the trim:
     f_y = 0 (coordinated: no lateral specific force)  or  beta - beta_given = 0 (scaled by g)
 
 In straight symmetric flight beta, phi, aileron and rudder come out zero by symmetry and
-theta = alpha + gamma. The six control positions are bounded by the actuator limits of Table 1
-(fmus/actuators/core.TABLE_1), the throttle by [0, 1], alpha by `alpha_max`;
+theta = alpha + gamma. The six control positions are bounded by the positions the actuators can
+rest at (`ChannelParameters.rest_position_limits`: the position limits, and K times them for a
+steady-state gain K < 1) of the channels given, by default Table 1 (fmus/actuators/core.TABLE_1),
+a scenario's from its Actuators parameters; the throttle by [0, 1], alpha by `alpha_max`;
 scipy.optimize.least_squares (trust-region reflective, bounded) solves the system from a start
 found by one-dimensional scans of the equations themselves (alpha for w' = 0, elevator for q' = 0,
 thrust for u' = 0), so it needs nothing of the aircraft but its equations. An equilibrium that would need a control or alpha beyond
 its bound leaves a residual with that bound active: `TrimError` names it.
 
-Nozzles: fixed at the condition's nozzle_pitch / nozzle_yaw (default 0); they are not trim unknowns.
+Nozzles: fixed at the condition's nozzle_pitch / nozzle_yaw (default 0), which must lie within
+their channels' limits; they are not trim unknowns.
 """
 from __future__ import annotations
 
@@ -40,7 +43,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..fmus.actuators.core import TABLE_1
+from ..fmus.actuators.core import TABLE_1, ChannelParameters
 from ..fmus.airframe.aircraft import Aircraft, document_aircraft
 from ..fmus.airframe.aircraft_data import F16_DOCUMENT, STANDARD_GRAVITY, AircraftData
 from ..fmus.airframe.core import (DEFAULT_INPUTS, EARTH_RADIUS, INPUT_NAMES, OUTPUT_NAMES,
@@ -49,8 +52,7 @@ from ..fmus.environment.atmosphere import MAX_ALTITUDE, MIN_ALTITUDE, isa
 
 DEG = math.pi / 180.0
 CONTROL_NAMES = tuple(p.name for p in TABLE_1)  # aileron, elevator, rudder, nozzle_yaw, nozzle_pitch, thrust
-CONTROL_LIMITS = {p.name: (p.position_min, p.position_max) for p in TABLE_1}
-CONTROL_LIMITS["throttle"] = (0.0, 1.0)  # the airframe's throttle input (an engine model's lever)
+THROTTLE_LIMITS = (0.0, 1.0)  # the airframe's throttle input (an engine model's lever)
 UNKNOWNS = ("alpha", "beta", "phi", "theta", "aileron", "elevator", "rudder", "thrust")  # or throttle
 DEFAULT_ALPHA_MAX = 25.0 * DEG  # the aerodynamic data are linear in alpha: no stall; a stated envelope
 BETA_MAX = 30.0 * DEG
@@ -96,12 +98,21 @@ class FlightCondition:
         need(math.isfinite(self.turn_rate), f"turn_rate = {self.turn_rate}: expected a finite value")
         need(self.sideslip is None or abs(self.sideslip) < BETA_MAX,
              f"sideslip = {self.sideslip} rad: expected |beta| < {BETA_MAX / DEG:.0f} deg")
-        for name in ("nozzle_pitch", "nozzle_yaw"):
-            low, high = CONTROL_LIMITS[name]
-            value = getattr(self, name)
-            need(low <= value <= high, f"{name} = {value:.6g} rad: outside [{low:.6g}, {high:.6g}] rad")
         need(0.0 < self.alpha_max < 90.0 * DEG, f"alpha_max = {self.alpha_max}: expected (0, pi/2) rad")
         return self
+
+
+def control_limits(actuators: tuple[ChannelParameters, ...] = TABLE_1) -> dict[str, tuple[float, float]]:
+    """Control name -> the (low, high) positions the trim may use: each actuator channel's rest
+    positions (rad, thrust N), and the throttle's [0, 1]."""
+    return {**{p.name: p.rest_position_limits for p in actuators}, "throttle": THROTTLE_LIMITS}
+
+
+def _limit_source(p: ChannelParameters, upper: bool) -> str:
+    """The Actuators parameter(s) a channel's rest limit comes from, for the error message."""
+    side, own, rest = (("max", p.position_max, p.rest_position_limits[1]) if upper
+                       else ("min", p.position_min, p.rest_position_limits[0]))
+    return f"{p.name}_position_{side}" if rest == own else f"{p.name}_gain x {p.name}_position_{side}"
 
 
 @dataclass
@@ -126,6 +137,7 @@ class TrimResult:
     engine_thrust: float = math.nan  # T_E (N), the thrust the engine delivers at the trim
     aircraft: Aircraft | AircraftData = field(repr=False, default=F16_DOCUMENT)
     gravity: float = STANDARD_GRAVITY
+    actuators: tuple[ChannelParameters, ...] = field(repr=False, default=TABLE_1)
 
     @property
     def max_residual(self) -> float:
@@ -136,6 +148,13 @@ class TrimResult:
         return InitialCondition(airspeed=c.airspeed, alpha=self.alpha, beta=self.beta, p=self.p,
                                 q=self.q, r=self.r, phi=self.phi, theta=self.theta, psi=self.psi,
                                 z_D=-c.altitude)
+
+    def commands(self) -> dict[str, float]:
+        """The actuator commands that hold the trim positions at rest: position / K per channel
+        (K the steady-state gain; the positions themselves for Table 1's K = 1), and the throttle."""
+        gains = {p.name: p.gain for p in self.actuators}
+        return {name: value / gains[name] if name in gains else value
+                for name, value in self.controls.items()}
 
     def inputs(self) -> tuple[float, ...]:
         """The airframe inputs (INPUT_NAMES order) at the trim, still air."""
@@ -190,8 +209,9 @@ def _state(condition: FlightCondition, alpha, beta, phi, theta) -> list[float]:
 class _Equations:
     """The 8 trim equations on one AirframeModel (its inputs and state set per evaluation)."""
 
-    def __init__(self, condition: FlightCondition, aircraft: Aircraft, gravity: float):
-        self.c, self.g, self.aircraft = condition, gravity, aircraft
+    def __init__(self, condition: FlightCondition, aircraft: Aircraft, gravity: float,
+                 limits: dict[str, tuple[float, float]]):
+        self.c, self.g, self.aircraft, self.limits = condition, gravity, aircraft, limits
         air = air_at(condition.altitude)
         self.density, self.speed_of_sound = air.density, air.speed_of_sound
         self.model = AirframeModel(aircraft, gravity=gravity)
@@ -204,7 +224,7 @@ class _Equations:
                "thrust": float(engine_control)}
         if self.aircraft.uses_throttle:
             # The thrust channel does not drive this engine: it idles at its lower limit.
-            out["thrust"] = CONTROL_LIMITS["thrust"][0]
+            out["thrust"] = self.limits["thrust"][0]
             out["throttle"] = float(engine_control)
         return out
 
@@ -281,16 +301,27 @@ def _start(eq: _Equations, low: np.ndarray, high: np.ndarray) -> np.ndarray:
 
 
 def trim(condition: FlightCondition, aircraft: Aircraft | AircraftData = F16_DOCUMENT,
-         gravity: float = STANDARD_GRAVITY) -> TrimResult:
+         gravity: float = STANDARD_GRAVITY,
+         actuators: tuple[ChannelParameters, ...] = TABLE_1) -> TrimResult:
     """The equilibrium of `condition`; raises TrimError naming the limit when there is none.
 
-    aircraft: an `Aircraft` (fmus/airframe/aircraft.py) or the document's `AircraftData`."""
+    aircraft: an `Aircraft` (fmus/airframe/aircraft.py) or the document's `AircraftData`;
+    actuators: the six channels whose limits bound the controls (a scenario's:
+    fmus/actuators/parameters.actuator_channels_from_parameters)."""
     c = condition.validate()
     airframe = document_aircraft(aircraft) if isinstance(aircraft, AircraftData) else aircraft.validate()
-    eq = _Equations(c, airframe, gravity)
+    limits = control_limits(actuators)
+    channels = {p.name: p for p in actuators}
+    for name in ("nozzle_pitch", "nozzle_yaw"):
+        low, high = limits[name]
+        value = getattr(c, name)
+        if not low <= value <= high:
+            raise TrimError(f"{name} = {value:.6g} rad: outside [{low:.6g}, {high:.6g}] rad, the "
+                            f"channel's limits ({_limit_source(channels[name], value > high)})")
+    eq = _Equations(c, airframe, gravity, limits)
     bounds = [(-c.alpha_max, c.alpha_max), (-BETA_MAX, BETA_MAX), (-PHI_MAX, PHI_MAX),
-              (-THETA_MAX, THETA_MAX), CONTROL_LIMITS["aileron"], CONTROL_LIMITS["elevator"],
-              CONTROL_LIMITS["rudder"], CONTROL_LIMITS[eq.engine_control]]
+              (-THETA_MAX, THETA_MAX), limits["aileron"], limits["elevator"],
+              limits["rudder"], limits[eq.engine_control]]
     low, high = np.array(bounds).T
     z0 = _start(eq, low, high)
     scale = np.array([0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1 if airframe.uses_throttle else 1e4])
@@ -314,13 +345,14 @@ def trim(condition: FlightCondition, aircraft: Aircraft | AircraftData = F16_DOC
     if np.abs(equations).max() > RESIDUAL_TOLERANCE:
         active = np.zeros(8, dtype=int)
         active[free] = solution.active_mask
-        raise TrimError(_infeasibility(c, z, low, high, active, equations, free, eq.engine_control))
+        raise TrimError(_infeasibility(c, z, low, high, active, equations, free, eq.engine_control,
+                                       channels))
     x, _, _ = eq.evaluate(z)
     return TrimResult(condition=c, alpha=float(z[0]), beta=float(z[1]), phi=float(z[2]),
                       theta=float(z[3]), psi=c.heading, p=x[3], q=x[4], r=x[5],
                       controls=eq.controls(z), density=eq.density, speed_of_sound=eq.speed_of_sound,
                       residuals=eq.residuals(z), state=x, engine_thrust=eq.engine_thrust(z),
-                      aircraft=aircraft, gravity=gravity)
+                      aircraft=aircraft, gravity=gravity, actuators=tuple(actuators))
 
 
 _LIMIT_TEXT = {
@@ -330,7 +362,8 @@ _LIMIT_TEXT = {
 }
 
 
-def _infeasibility(c: FlightCondition, z, low, high, active, equations, free, engine_control) -> str:
+def _infeasibility(c: FlightCondition, z, low, high, active, equations, free, engine_control,
+                   channels: dict[str, ChannelParameters]) -> str:
     limits = []
     for i in free:
         name = engine_control if i == 7 else UNKNOWNS[i]
@@ -341,7 +374,9 @@ def _infeasibility(c: FlightCondition, z, low, high, active, equations, free, en
             bound = high[i] if at_high else low[i]
             value = (f"{bound / 1e3:.6g} kN" if name == "thrust" else f"{100 * bound:.6g} %"
                      if name == "throttle" else f"{bound / DEG:.6g} deg")
-            limits.append(f"{_LIMIT_TEXT[name]} at its {'upper' if at_high else 'lower'} limit {value}")
+            source = f" ({_limit_source(channels[name], at_high)})" if name in channels else ""
+            limits.append(f"{_LIMIT_TEXT[name]} at its {'upper' if at_high else 'lower'} limit "
+                          f"{value}{source}")
     what = "; ".join(limits) if limits else "no limit active: the solver did not converge"
     names = ("u'", "v'", "w'", "p'", "q'", "r'", "climb", "side")
     worst = int(np.argmax(np.abs(equations)))
