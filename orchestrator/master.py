@@ -53,12 +53,14 @@ class FmiComponent:
         self.instance = FmuInstance(fmu_path, instance_name=name)
         self.variables = self.instance.variables
 
-    def parameter_defaults(self) -> dict:
-        """Parameter name -> start value, as the FMU's modelDescription.xml declares it."""
-        convert = {"Real": float, "Integer": int, "Boolean": lambda text: text in ("true", "1"),
-                   "String": str}
-        return {v.name: convert[v.type](v.start) for v in self.variables.values()
-                if v.causality == "parameter" and v.start is not None}
+    def parameter_values(self) -> dict:
+        """Parameter name -> the value the FMU holds (read through fmi2Get*: after initialisation,
+        the value it received or its own default, bit for bit)."""
+        names = [v.name for v in self.variables.values() if v.causality == "parameter"]
+        convert = {"Real": float, "Integer": int, "Boolean": bool,
+                   "String": lambda b: b.decode() if isinstance(b, bytes) else str(b)}
+        return {name: convert[self.variables[name].type](value)
+                for name, value in zip(names, self.instance.get(*names))}
 
     def initialize(self, parameters: dict, inputs: dict, start_time: float) -> None:
         try:
@@ -132,12 +134,12 @@ class InProcessComponent:
         self.slave = self._facade(instance_name=name, resources=None)
         self.variables = {v.name: v for v in self.slave.vars.values()}
         self._binding = None
-        self._defaults = {v.name: getattr(self.slave, v.name) for v in self.variables.values()
-                          if v.causality.name == "parameter"}
 
-    def parameter_defaults(self) -> dict:
-        """Parameter name -> start value, as the facade declares it."""
-        return dict(self._defaults)
+    def parameter_values(self) -> dict:
+        """Parameter name -> the value the facade holds (after initialisation: the value it
+        received or its own default)."""
+        return {v.name: getattr(self.slave, v.name) for v in self.variables.values()
+                if v.causality.name == "parameter"}
 
     def reset(self) -> None:
         """As fmi2Reset in pythonfmu: a new facade object, bound as the old one was."""
@@ -198,8 +200,9 @@ class RunResult:
     failed: bool
     wall_time: float
     steps: int
-    # Per component, every parameter value it received: its declared default, or the value the
-    # system description, the caller or a binding gave it (orchestrator/system.py). run.json.
+    # Per component, every parameter value it holds after initialisation: its own default, or the
+    # value the system description, the caller or a binding gave it (orchestrator/system.py),
+    # read back from the component. run.json.
     parameters: dict[str, dict] = field(default_factory=dict)
 
     @property
@@ -354,6 +357,7 @@ def _run(system, components, n_steps, h, t0, commands, parameters, record, decim
         if stale(name):
             components[name].reset()
             initialize(name)
+    received = {name: components[name].parameter_values() for name in order}
 
     signal_names = [f"{COMMANDS}.{n}" for n in command_names] + [
         f"{name}.{v}" for name in order for v in recorded[name]]
@@ -424,7 +428,6 @@ def _run(system, components, n_steps, h, t0, commands, parameters, record, decim
     for name in signal_names:
         comp, var = name.split(".", 1)
         units[name] = _unit(components.get(comp), var)
-    received = {name: {**components[name].parameter_defaults(), **parameters[name]} for name in order}
     return RunResult(times[:rows].copy(), {n: data[:rows, j].copy() for j, n in enumerate(signal_names)},
                      units, stop_reason, t, failed, wall, k + 1 if not failed else k, received)
 
