@@ -22,13 +22,14 @@ rate. Units are SI: rad and rad/s for surfaces and nozzles, N and N/s for thrust
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..common.delay import DelayLine
 from ..common.errors import InputError, ParameterError, check_finite, check_range
 from ..common.lti import zoh
+from ..common.parameters import check_declared, declarations, parameter, required
 
 DEG = math.pi / 180.0
 
@@ -50,13 +51,20 @@ class ChannelParameters:
 
     name: str  # channel name: aileron, elevator, rudder, nozzle_yaw, nozzle_pitch, thrust
     unit: str  # position unit: "rad" or "N"
-    position_min: float  # lower position limit (rad or N)
-    position_max: float  # upper position limit (rad or N)
-    rate_limit: float  # rate limit magnitude (rad/s or N/s); inf = none
-    wn: float  # natural frequency (rad/s)
-    zeta: float  # damping ratio (-)
-    delay: float  # time delay tau (s)
-    gain: float = 1.0  # steady-state gain K (-)
+    # The FMU parameters <name>_<field>: unit, description, allowed range ("{unit}": rad or N).
+    # position_max >= position_min: a range that depends on another field, checked in validate.
+    position_min: float = required("{unit}", "lower position limit (Table 1)")
+    position_max: float = required("{unit}", "upper position limit (Table 1)")
+    rate_limit: float = required("{unit}/s", "rate limit magnitude (Table 1)",  # inf: none
+                                 low=0.0, low_open=True)
+    wn: float = required("rad/s", "natural frequency wn of the second-order actuator (eq 18, "
+                         "Table 1)", low=0.0, low_open=True, high_open=True)
+    zeta: float = required("1", "damping ratio zeta of the second-order actuator (eq 18, Table 1)",
+                           low=0.0, high_open=True)
+    delay: float = required("s", "command time delay tau (eqs 18-19, Table 1)", low=0.0,
+                            high_open=True)
+    gain: float = parameter(1.0, "1", "steady-state gain K (eq 18)", low=0.0, low_open=True,
+                            high_open=True)
 
     @property
     def rate_unit(self) -> str:
@@ -71,21 +79,15 @@ class ChannelParameters:
 
     def validate(self) -> "ChannelParameters":
         """Raise ParameterError naming the first non-physical parameter; return self if all are fine."""
-        inf = math.inf
         n = self.name
         check_finite(ParameterError, f"{n}_position_min", self.position_min, "a finite position")
         check_range(ParameterError, f"{n}_position_max", self.position_max,
-                    self.position_min, inf, self.unit, high_open=True)
-        check_range(ParameterError, f"{n}_rate_limit", self.rate_limit, 0.0, inf, self.rate_unit,
-                    low_open=True)
-        check_range(ParameterError, f"{n}_wn", self.wn, 0.0, inf, "rad/s", low_open=True, high_open=True)
-        check_range(ParameterError, f"{n}_zeta", self.zeta, 0.0, inf, "1", high_open=True)
-        check_range(ParameterError, f"{n}_delay", self.delay, 0.0, inf, "s", high_open=True)
-        check_range(ParameterError, f"{n}_gain", self.gain, 0.0, inf, "1", low_open=True, high_open=True)
+                    self.position_min, math.inf, self.unit, high_open=True)
+        check_declared(ParameterError, self, prefix=f"{n}_")
         return self
 
 
-PARAMETER_FIELDS = tuple(f.name for f in fields(ChannelParameters) if f.name not in ("name", "unit"))
+PARAMETER_FIELDS = tuple(declarations(ChannelParameters))  # position_min, ..., gain
 
 # Table 1 of the document (the text's eqs 18-22 use zeta 0.7 and tau 8 ms for all of
 # surfaces and nozzles; Table 1 holds, see docs/deviations.md).

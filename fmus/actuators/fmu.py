@@ -10,25 +10,9 @@ and two switches: transport_delay (pure delay instead of Pade), initial_position
 from __future__ import annotations
 
 from ..common.fmi_frame import SuiteSlave
-from .core import PARAMETER_FIELDS, TABLE_1, ActuatorSystem, ChannelParameters
+from ..common.parameters import declarations
+from .core import TABLE_1, ActuatorSystem, ChannelParameters
 from .parameters import PARAMETER_DEFAULTS, actuators_from_parameters, rest_position
-
-_PARAMETER_TEXT = {
-    "position_min": "lower position limit (Table 1)",
-    "position_max": "upper position limit (Table 1)",
-    "rate_limit": "rate limit magnitude (Table 1)",
-    "wn": "natural frequency wn of the second-order actuator (eq 18, Table 1)",
-    "zeta": "damping ratio zeta of the second-order actuator (eq 18, Table 1)",
-    "delay": "command time delay tau (eqs 18-19, Table 1)",
-    "gain": "steady-state gain K (eq 18)",
-}
-_PHYSICAL_MIN = {"rate_limit": 0.0, "wn": 0.0, "zeta": 0.0, "delay": 0.0, "gain": 0.0}
-
-
-def _parameter_unit(p: ChannelParameters, field: str) -> str:
-    return {"rate_limit": p.rate_unit, "wn": "rad/s", "zeta": "1", "delay": "s",
-            "gain": "1"}.get(field, p.unit)
-
 
 
 class Actuators(SuiteSlave):
@@ -49,10 +33,10 @@ class Actuators(SuiteSlave):
             self.declare_output(p.name, rest_position(p), p.unit, f"achieved {p.name} position")
             self.declare_output(f"{p.name}_rate", 0.0, p.rate_unit, f"achieved {p.name} rate")
         for p in TABLE_1:
-            for field in PARAMETER_FIELDS:
+            for field, d in declarations(ChannelParameters).items():
                 self.declare_parameter(f"{p.name}_{field}", PARAMETER_DEFAULTS[f"{p.name}_{field}"],
-                                       _parameter_unit(p, field), f"{p.name}: {_PARAMETER_TEXT[field]}",
-                                       min=_PHYSICAL_MIN.get(field))
+                                       d.unit_of(p), f"{p.name}: {d.description}",
+                                       min=d.fmi_min, max=d.fmi_max)
             self.declare_parameter(f"{p.name}_initial_position",
                                    PARAMETER_DEFAULTS[f"{p.name}_initial_position"], p.unit,
                                    f"{p.name}: position at rest at t = 0 "

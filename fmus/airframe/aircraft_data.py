@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass, fields
 
 from ..common.errors import ParameterError, check_finite, check_range
+from ..common.parameters import check_declared, declarations, declared, required
 
 # One gravitational acceleration for the whole airframe (m/s^2). The document's section 11 gives
 # 9.80; ISA (ICAO Doc 7488) and the atmosphere's hydrostatic equation use the standard 9.80665.
@@ -26,10 +27,8 @@ STANDARD_GRAVITY = 9.80665
 def check_mass_properties(mass: float, Ixx: float, Iyy: float, Izz: float, Ixz: float) -> None:
     """Raise ParameterError unless m > 0 and J = [[Ixx, 0, -Ixz], [0, Iyy, 0], [-Ixz, 0, Izz]] is
     positive definite (Sylvester: Ixx, Iyy, Izz > 0 and Ixx Izz - Ixz^2 > 0)."""
-    inf = math.inf
-    check_range(ParameterError, "mass", mass, 0.0, inf, "kg", low_open=True, high_open=True)
-    for name, value in (("Ixx", Ixx), ("Iyy", Iyy), ("Izz", Izz)):
-        check_range(ParameterError, name, value, 0.0, inf, "kg.m2", low_open=True, high_open=True)
+    for name, value in (("mass", mass), ("Ixx", Ixx), ("Iyy", Iyy), ("Izz", Izz)):
+        declared(AircraftData, name).check(ParameterError, name, value)  # the declared ranges
     bound = math.sqrt(Ixx * Izz)
     check_range(ParameterError, "Ixz", Ixz, -bound, bound, "kg.m2 (sqrt(Ixx Izz): the inertia "
                 "matrix must be positive definite)", low_open=True, high_open=True)
@@ -41,65 +40,74 @@ class AircraftData:
     """Mass properties, geometry, engine installation and aerodynamic coefficients of one aircraft."""
 
     # -- mass and inertia (section 11) ------------------------------------------------------------
-    mass: float  # m (kg)
-    Ixx: float  # roll moment of inertia (kg m^2)
-    Iyy: float  # pitch moment of inertia (kg m^2)
-    Izz: float  # yaw moment of inertia (kg m^2)
-    Ixz: float  # product of inertia; J = [[Ixx, 0, -Ixz], [0, Iyy, 0], [-Ixz, 0, Izz]] (kg m^2)
+    mass: float = required("kg", "aircraft mass m (section 11)", low=0.0, low_open=True, high_open=True)
+    Ixx: float = required("kg.m2", "roll moment of inertia Ixx (section 11)",
+                          low=0.0, low_open=True, high_open=True)
+    Iyy: float = required("kg.m2", "pitch moment of inertia Iyy (section 11)",
+                          low=0.0, low_open=True, high_open=True)
+    Izz: float = required("kg.m2", "yaw moment of inertia Izz (section 11)",
+                          low=0.0, low_open=True, high_open=True)
+    # Ixz: its range, |Ixz| < sqrt(Ixx Izz), depends on Ixx and Izz (check_mass_properties).
+    Ixz: float = required("kg.m2", "product of inertia Ixz, J = [[Ixx,0,-Ixz],[0,Iyy,0],[-Ixz,0,Izz]] "
+                          "(section 11)")
     # -- geometry (section 11) --------------------------------------------------------------------
-    wing_area: float  # S (m^2)
-    wing_span: float  # b (m)
-    mean_chord: float  # c-bar, mean aerodynamic chord (m)
+    wing_area: float = required("m2", "reference wing area S (section 11)",
+                                low=0.0, low_open=True, high_open=True)
+    wing_span: float = required("m", "wing span b (section 11)", low=0.0, low_open=True, high_open=True)
+    mean_chord: float = required("m", "mean aerodynamic chord c (section 11)",
+                                 low=0.0, low_open=True, high_open=True)
     # -- engine (sections 8, 11) ------------------------------------------------------------------
-    engine_x: float  # thrust point relative to the CG, body x (m) (document "xE")
-    engine_y: float  # body y (m)
-    engine_z: float  # body z (m)
-    nozzle_loss: float  # zeta_f, combined nozzle loss coefficient (-) (eqs 74-76)
+    engine_x: float = required("m", "thrust point relative to the CG, body x (section 11 engine "
+                               "offset, eqs 77-79 xE)")
+    engine_y: float = required("m", "thrust point relative to the CG, body y (eqs 77-79 yE)")
+    engine_z: float = required("m", "thrust point relative to the CG, body z (eqs 77-79 zE)")
+    nozzle_loss: float = required("1", "combined nozzle loss coefficient zeta_f (eqs 74-76, "
+                                  "section 11)", low=0.0, high=1.0)
     # -- lift, eq 65 ------------------------------------------------------------------------------
-    CL0: float  # lift coefficient at alpha = 0 (-)
-    CL_alpha: float  # (1/rad)
-    CL_q: float  # per unit q c/(2V) (-)
-    CL_de: float  # per rad of elevator (1/rad)
+    CL0: float = required("1", "lift coefficient at zero alpha, eq 65 (not in Table 2; default 0)")
+    CL_alpha: float = required("1/rad", "lift curve slope CL_alpha, eq 65 (Table 2)")
+    CL_q: float = required("1", "lift due to pitch rate, per q c/(2V), eq 65 (Table 2)")
+    CL_de: float = required("1/rad", "lift due to elevator CL_de, eq 65 (Table 2)")
     # -- drag, eq 66 ------------------------------------------------------------------------------
-    CD0: float  # zero-lift drag coefficient (-)
-    CD_alpha2: float  # coefficient of alpha^2 (1/rad^2; Table 2 "CD_alpha")
-    CD_de: float  # coefficient of |elevator| (1/rad)
+    CD0: float = required("1", "zero-lift drag coefficient, eq 66 (not in Table 2; default 0.02, "
+                          "typical fighter)")
+    CD_alpha2: float = required("1/rad2", "drag coefficient of alpha^2, eq 66 (Table 2 CD_alpha)")
+    CD_de: float = required("1/rad", "drag due to |elevator|, eq 66 (not in Table 2; default 0)")
     # -- side force, eq 67 ------------------------------------------------------------------------
-    CY_beta: float  # (1/rad)
-    CY_p: float  # per unit p b/(2V) (-)
-    CY_r: float  # per unit r b/(2V) (-)
-    CY_da: float  # per rad of aileron (1/rad)
-    CY_dr: float  # per rad of rudder (1/rad)
+    CY_beta: float = required("1/rad", "side force due to sideslip, eq 67 (Table 2)")
+    CY_p: float = required("1", "side force due to roll rate, per p b/(2V), eq 67 (Table 2)")
+    CY_r: float = required("1", "side force due to yaw rate, per r b/(2V), eq 67 (Table 2)")
+    CY_da: float = required("1/rad", "side force due to aileron, eq 67 (not in Table 2; default 0)")
+    CY_dr: float = required("1/rad", "side force due to rudder, eq 67 (Table 2)")
     # -- rolling moment, eq 71 --------------------------------------------------------------------
-    Cl_beta: float  # (1/rad)
-    Cl_p: float  # per unit p b/(2V) (-)
-    Cl_r: float  # per unit r b/(2V) (-)
-    Cl_da: float  # (1/rad)
-    Cl_dr: float  # (1/rad)
+    Cl_beta: float = required("1/rad", "rolling moment due to sideslip (dihedral effect), eq 71 "
+                              "(Table 2)")
+    Cl_p: float = required("1", "roll damping, per p b/(2V), eq 71 (Table 2)")
+    Cl_r: float = required("1", "rolling moment due to yaw rate, per r b/(2V), eq 71 (Table 2)")
+    Cl_da: float = required("1/rad", "rolling moment due to aileron, eq 71 (Table 2)")
+    Cl_dr: float = required("1/rad", "rolling moment due to rudder, eq 71 (Table 2)")
     # -- pitching moment, eq 72 -------------------------------------------------------------------
-    Cm0: float  # pitching moment coefficient at alpha = 0 (-)
-    Cm_alpha: float  # (1/rad)
-    Cm_q: float  # per unit q c/(2V) (-)
-    Cm_de: float  # (1/rad)
+    Cm0: float = required("1", "pitching moment coefficient at zero alpha, eq 72 (not in Table 2; "
+                          "default 0)")
+    Cm_alpha: float = required("1/rad", "pitch stiffness Cm_alpha, eq 72 (Table 2)")
+    Cm_q: float = required("1", "pitch damping, per q c/(2V), eq 72 (Table 2)")
+    Cm_de: float = required("1/rad", "elevator pitch effectiveness, eq 72 (Table 2)")
     # -- yawing moment, eq 73 ---------------------------------------------------------------------
-    Cn_beta: float  # (1/rad)
-    Cn_p: float  # per unit p b/(2V) (-)
-    Cn_r: float  # per unit r b/(2V) (-)
-    Cn_da: float  # (1/rad)
-    Cn_dr: float  # (1/rad)
-
+    Cn_beta: float = required("1/rad", "yawing moment due to sideslip (weathercock), eq 73 (Table 2)")
+    Cn_p: float = required("1", "yawing moment due to roll rate, per p b/(2V), eq 73 (Table 2)")
+    Cn_r: float = required("1", "yaw damping, per r b/(2V), eq 73 (Table 2)")
+    Cn_da: float = required("1/rad", "yawing moment due to aileron (adverse yaw), eq 73 (Table 2)")
+    Cn_dr: float = required("1/rad", "yawing moment due to rudder, eq 73 (Table 2)")
     def validate(self) -> "AircraftData":
         """Raise ParameterError naming the first non-physical value; return self if all are fine."""
-        inf = math.inf
         check_mass_properties(self.mass, self.Ixx, self.Iyy, self.Izz, self.Ixz)
-        for name in ("wing_area", "wing_span", "mean_chord"):
-            check_range(ParameterError, name, getattr(self, name), 0.0, inf,
-                        "m2" if name == "wing_area" else "m", low_open=True, high_open=True)
-        check_range(ParameterError, "nozzle_loss", self.nozzle_loss, 0.0, 1.0, "1")
+        check_declared(ParameterError, self, skip=_MASS_PROPERTIES)
         for f in fields(self):
             check_finite(ParameterError, f.name, getattr(self, f.name), "a finite number")
         return self
 
+
+_MASS_PROPERTIES = ("mass", "Ixx", "Iyy", "Izz", "Ixz")  # checked together: check_mass_properties
 
 # Section 11 and Table 2 of the source document.
 F16_DOCUMENT = AircraftData(
@@ -118,59 +126,8 @@ F16_DOCUMENT = AircraftData(
     Cn_beta=0.10, Cn_p=-0.05, Cn_r=-0.20, Cn_da=0.01, Cn_dr=-0.12,
 )
 
-# Descriptions (for the FMU variables and the README); "Table 2" marks a published value.
-FIELD_TEXT: dict[str, str] = {
-    "mass": "aircraft mass m (section 11)",
-    "Ixx": "roll moment of inertia Ixx (section 11)",
-    "Iyy": "pitch moment of inertia Iyy (section 11)",
-    "Izz": "yaw moment of inertia Izz (section 11)",
-    "Ixz": "product of inertia Ixz, J = [[Ixx,0,-Ixz],[0,Iyy,0],[-Ixz,0,Izz]] (section 11)",
-    "wing_area": "reference wing area S (section 11)",
-    "wing_span": "wing span b (section 11)",
-    "mean_chord": "mean aerodynamic chord c (section 11)",
-    "engine_x": "thrust point relative to the CG, body x (section 11 engine offset, eqs 77-79 xE)",
-    "engine_y": "thrust point relative to the CG, body y (eqs 77-79 yE)",
-    "engine_z": "thrust point relative to the CG, body z (eqs 77-79 zE)",
-    "nozzle_loss": "combined nozzle loss coefficient zeta_f (eqs 74-76, section 11)",
-    "CL0": "lift coefficient at zero alpha, eq 65 (not in Table 2; default 0)",
-    "CL_alpha": "lift curve slope CL_alpha, eq 65 (Table 2)",
-    "CL_q": "lift due to pitch rate, per q c/(2V), eq 65 (Table 2)",
-    "CL_de": "lift due to elevator CL_de, eq 65 (Table 2)",
-    "CD0": "zero-lift drag coefficient, eq 66 (not in Table 2; default 0.02, typical fighter)",
-    "CD_alpha2": "drag coefficient of alpha^2, eq 66 (Table 2 CD_alpha)",
-    "CD_de": "drag due to |elevator|, eq 66 (not in Table 2; default 0)",
-    "CY_beta": "side force due to sideslip, eq 67 (Table 2)",
-    "CY_p": "side force due to roll rate, per p b/(2V), eq 67 (Table 2)",
-    "CY_r": "side force due to yaw rate, per r b/(2V), eq 67 (Table 2)",
-    "CY_da": "side force due to aileron, eq 67 (not in Table 2; default 0)",
-    "CY_dr": "side force due to rudder, eq 67 (Table 2)",
-    "Cl_beta": "rolling moment due to sideslip (dihedral effect), eq 71 (Table 2)",
-    "Cl_p": "roll damping, per p b/(2V), eq 71 (Table 2)",
-    "Cl_r": "rolling moment due to yaw rate, per r b/(2V), eq 71 (Table 2)",
-    "Cl_da": "rolling moment due to aileron, eq 71 (Table 2)",
-    "Cl_dr": "rolling moment due to rudder, eq 71 (Table 2)",
-    "Cm0": "pitching moment coefficient at zero alpha, eq 72 (not in Table 2; default 0)",
-    "Cm_alpha": "pitch stiffness Cm_alpha, eq 72 (Table 2)",
-    "Cm_q": "pitch damping, per q c/(2V), eq 72 (Table 2)",
-    "Cm_de": "elevator pitch effectiveness, eq 72 (Table 2)",
-    "Cn_beta": "yawing moment due to sideslip (weathercock), eq 73 (Table 2)",
-    "Cn_p": "yawing moment due to roll rate, per p b/(2V), eq 73 (Table 2)",
-    "Cn_r": "yaw damping, per r b/(2V), eq 73 (Table 2)",
-    "Cn_da": "yawing moment due to aileron (adverse yaw), eq 73 (Table 2)",
-    "Cn_dr": "yawing moment due to rudder, eq 73 (Table 2)",
-}
-
-# FMU units of each field (coefficients: "1" for per-unit-rate terms, "1/rad" per rad).
-FIELD_UNITS: dict[str, str] = {
-    "mass": "kg", "Ixx": "kg.m2", "Iyy": "kg.m2", "Izz": "kg.m2", "Ixz": "kg.m2",
-    "wing_area": "m2", "wing_span": "m", "mean_chord": "m",
-    "engine_x": "m", "engine_y": "m", "engine_z": "m", "nozzle_loss": "1",
-    **{name: "1" for name in ("CL0", "CD0", "Cm0", "CL_q", "CY_p", "CY_r", "Cl_p", "Cl_r", "Cm_q",
-                              "Cn_p", "Cn_r")},
-    **{name: "1/rad" for name in ("CL_alpha", "CL_de", "CD_de", "CY_beta", "CY_da", "CY_dr",
-                                  "Cl_beta", "Cl_da", "Cl_dr", "Cm_alpha", "Cm_de", "Cn_beta",
-                                  "Cn_da", "Cn_dr")},
-    "CD_alpha2": "1/rad2",
-}
+# Descriptions and units of the fields (for the FMU variables and the README), from the declarations.
+FIELD_TEXT: dict[str, str] = {name: d.description for name, d in declarations(AircraftData).items()}
+FIELD_UNITS: dict[str, str] = {name: d.unit for name, d in declarations(AircraftData).items()}
 FIELD_NAMES = tuple(f.name for f in fields(AircraftData))
 assert set(FIELD_TEXT) == set(FIELD_NAMES) == set(FIELD_UNITS)

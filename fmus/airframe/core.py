@@ -40,6 +40,7 @@ from dataclasses import dataclass, fields
 from typing import Sequence
 
 from ..common.errors import InputError, ParameterError, check_finite, check_range
+from ..common.parameters import check_declared, parameter
 from .aircraft import Aircraft, document_aircraft
 from .aircraft_data import F16_DOCUMENT, STANDARD_GRAVITY, AircraftData
 
@@ -75,27 +76,28 @@ class InitialCondition:
     "u = 200, v = w = 0" contradicts alpha = 0.05 and is not used. z_D = -10 m is h = 10 m.
     """
 
-    airspeed: float = 200.0  # V0 (m/s)
-    alpha: float = 0.05  # angle of attack (rad)
-    beta: float = 0.0  # sideslip (rad)
-    p: float = 0.0  # roll rate (rad/s)
-    q: float = 0.0  # pitch rate (rad/s)
-    r: float = 0.0  # yaw rate (rad/s)
-    phi: float = 0.0  # Euler roll (rad)
-    theta: float = 0.05  # Euler pitch (rad)
-    psi: float = 0.0  # Euler yaw (rad)
-    x_N: float = 0.0  # north position (m)
-    y_E: float = 0.0  # east position (m)
-    z_D: float = -10.0  # down position (m), altitude h = -z_D
+    # The Airframe FMU's initial_<field> parameters: default, unit, description, allowed range.
+    airspeed: float = parameter(200.0, "m/s", "V0; [u, v, w] = C_bw(alpha0, beta0) [V0, 0, 0] "
+                                "(section 11: 200)", low=0.0, high_open=True)
+    alpha: float = parameter(0.05, "rad", "alpha0, angle of attack (section 11: 0.05)",
+                             low=-math.pi, high=math.pi)
+    beta: float = parameter(0.0, "rad", "beta0, sideslip (section 11: 0)",
+                            low=-math.pi / 2, high=math.pi / 2)
+    p: float = parameter(0.0, "rad/s", "body roll rate p (section 11: 0)")
+    q: float = parameter(0.0, "rad/s", "body pitch rate q (section 11: 0)")
+    r: float = parameter(0.0, "rad/s", "body yaw rate r (section 11: 0)")
+    phi: float = parameter(0.0, "rad", "Euler roll angle phi (section 11: 0)")
+    theta: float = parameter(0.05, "rad", "Euler pitch angle theta (section 11: 0.05)",
+                             low=-math.pi / 2, high=math.pi / 2)
+    psi: float = parameter(0.0, "rad", "Euler yaw angle psi (section 11: 0)")
+    x_N: float = parameter(0.0, "m", "north position (section 11: 0)")
+    y_E: float = parameter(0.0, "m", "east position (section 11: 0)")
+    z_D: float = parameter(-10.0, "m", "down position; section 11's (0, 0, 10) read as h = 10 m, "
+                           "so z_D = -10")  # altitude h = -z_D
 
     def validate(self) -> "InitialCondition":
         """Raise ParameterError naming the first value out of range; return self if all are fine."""
-        pi = math.pi
-        check_range(ParameterError, "initial_airspeed", self.airspeed, 0.0, math.inf, "m/s",
-                    high_open=True)
-        check_range(ParameterError, "initial_alpha", self.alpha, -pi, pi, "rad")
-        check_range(ParameterError, "initial_beta", self.beta, -pi / 2, pi / 2, "rad")
-        check_range(ParameterError, "initial_theta", self.theta, -pi / 2, pi / 2, "rad")
+        check_declared(ParameterError, self, prefix="initial_")
         for f in fields(self):
             check_finite(ParameterError, f"initial_{f.name}", getattr(self, f.name), "a finite number")
         return self

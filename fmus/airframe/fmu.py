@@ -15,16 +15,16 @@ Variables:
 """
 from __future__ import annotations
 
-import math
 from operator import attrgetter
 
 from pythonfmu.enums import Fmi2Status
 
 from ..common.fmi_frame import SuiteSlave
-from .aircraft_data import FIELD_NAMES, FIELD_TEXT, FIELD_UNITS
-from .core import DEFAULT_INPUTS, INPUT_NAMES, OUTPUT_NAMES, AirframeModel
+from ..common.parameters import declarations
+from .aircraft_data import AircraftData
+from .core import DEFAULT_INPUTS, INPUT_NAMES, OUTPUT_NAMES, AirframeModel, InitialCondition
 from .data_sets import NASA_F16_SHARED_FIELDS
-from .parameters import INITIAL_FIELDS, PARAMETER_DEFAULTS, airframe_from_parameters
+from .parameters import PARAMETER_DEFAULTS, airframe_from_parameters
 
 # name -> (unit, description, min, max)
 INPUTS: dict[str, tuple[str, str, float | None, float | None]] = {
@@ -104,27 +104,6 @@ OUTPUTS: dict[str, tuple[str, str]] = {
 }
 assert tuple(OUTPUTS) == OUTPUT_NAMES and tuple(INPUTS) == INPUT_NAMES
 
-# InitialCondition field -> (unit, description)
-INITIAL: dict[str, tuple[str, str]] = {
-    "airspeed": ("m/s", "V0; [u, v, w] = C_bw(alpha0, beta0) [V0, 0, 0] (section 11: 200)"),
-    "alpha": ("rad", "alpha0, angle of attack (section 11: 0.05)"),
-    "beta": ("rad", "beta0, sideslip (section 11: 0)"),
-    "p": ("rad/s", "body roll rate p (section 11: 0)"),
-    "q": ("rad/s", "body pitch rate q (section 11: 0)"),
-    "r": ("rad/s", "body yaw rate r (section 11: 0)"),
-    "phi": ("rad", "Euler roll angle phi (section 11: 0)"),
-    "theta": ("rad", "Euler pitch angle theta (section 11: 0.05)"),
-    "psi": ("rad", "Euler yaw angle psi (section 11: 0)"),
-    "x_N": ("m", "north position (section 11: 0)"),
-    "y_E": ("m", "east position (section 11: 0)"),
-    "z_D": ("m", "down position; section 11's (0, 0, 10) read as h = 10 m, so z_D = -10"),
-}
-assert tuple(INITIAL) == INITIAL_FIELDS
-_INITIAL_LIMITS = {"airspeed": (0.0, None), "alpha": (-math.pi, math.pi), "beta": (-math.pi / 2, math.pi / 2),
-                   "theta": (-math.pi / 2, math.pi / 2)}
-_AIRCRAFT_MIN = {"mass": 0.0, "Ixx": 0.0, "Iyy": 0.0, "Izz": 0.0, "wing_area": 0.0,
-                 "wing_span": 0.0, "mean_chord": 0.0, "nozzle_loss": 0.0}
-_AIRCRAFT_MAX = {"nozzle_loss": 1.0}
 
 # The 18 input values (INPUT_NAMES order) of a facade, read in one C-level call per step.
 _input_values = attrgetter(*INPUT_NAMES)
@@ -162,18 +141,16 @@ class Airframe(SuiteSlave):
         self.declare_parameter("cg_position", default["cg_position"], "1",
                                "aircraft = nasa_f16: CG position in fractions of the MAC (0.35 = "
                                "the moment reference centre of the NASA data)", min=0.0, max=1.0)
-        for name in FIELD_NAMES:
+        for name, d in declarations(AircraftData).items():
             applies = "" if name in NASA_F16_SHARED_FIELDS else "; aircraft = document only"
-            self.declare_parameter(name, default[name], FIELD_UNITS[name],
-                                   FIELD_TEXT[name] + applies, min=_AIRCRAFT_MIN.get(name),
-                                   max=_AIRCRAFT_MAX.get(name))
+            self.declare_parameter(name, default[name], d.unit, d.description + applies,
+                                   min=d.fmi_min, max=d.fmi_max)
         self.declare_parameter("gravity", default["gravity"], "m/s2",
                                "gravitational acceleration g (standard 9.80665; the document's "
                                "section 11 uses 9.80)", min=0.0)
-        for field, (unit, text) in INITIAL.items():
-            low, high = _INITIAL_LIMITS.get(field, (None, None))
-            self.declare_parameter(f"initial_{field}", default[f"initial_{field}"], unit,
-                                   f"initial condition: {text}", min=low, max=high)
+        for field, d in declarations(InitialCondition).items():
+            self.declare_parameter(f"initial_{field}", default[f"initial_{field}"], d.unit,
+                                   f"initial condition: {d.description}", min=d.fmi_min, max=d.fmi_max)
         self.declare_parameter("max_internal_step", default["max_internal_step"], "s",
                                "largest RK4 step; longer communication steps are sub-stepped "
                                "(section 11: 1 ms)", min=0.0)

@@ -1,0 +1,94 @@
+"""A parameter declared once, next to the physics: unit, description and allowed range as
+dataclass field metadata. The core's validation and the facade's FMI declaration both read it.
+
+    @dataclass(frozen=True)
+    class InitialCondition:
+        airspeed: float = parameter(200.0, "m/s", "V0 ...", low=0.0, high_open=True)
+
+    check_declared(ParameterError, self, prefix="initial_")         # in validate()
+    slave.declare_parameter(..., min=declared(f).fmi_min, max=...)   # in the facade
+
+The range is the one `errors.check_range` checks, open or closed at each end; the FMI min/max
+are its finite ends (FMI's min and max are closed: an open end such as mass > 0 is declared as
+min = 0, and the core refuses 0 itself). A unit may name another field of the same object in
+braces ("{unit}/s"): an actuator channel's rate is rad/s or N/s by its own `unit` field.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import MISSING, Field, dataclass, field, fields
+
+from .errors import ModelError, check_range
+
+_KEY = "f16sim.parameter"
+
+
+@dataclass(frozen=True)
+class Declaration:
+    """What a parameter is: unit, description, allowed range [low, high] (either end open)."""
+
+    unit: str
+    description: str
+    low: float = -math.inf
+    high: float = math.inf
+    low_open: bool = False
+    high_open: bool = False
+
+    @property
+    def bounded(self) -> bool:
+        """Whether there is a range to check (not the whole real line, infinities included)."""
+        return (math.isfinite(self.low) or math.isfinite(self.high) or self.low_open
+                or self.high_open)
+
+    @property
+    def fmi_min(self) -> float | None:
+        return self.low if math.isfinite(self.low) else None
+
+    @property
+    def fmi_max(self) -> float | None:
+        return self.high if math.isfinite(self.high) else None
+
+    def unit_of(self, owner) -> str:
+        """The unit, with any {field} filled in from `owner` (an instance of the dataclass)."""
+        return self.unit.format_map({f.name: getattr(owner, f.name) for f in fields(owner)})
+
+    def check(self, error: type[ModelError], name: str, value: float, unit: str | None = None) -> float:
+        """`value` if within the range, else `error` naming `name`, the value and the range."""
+        if self.bounded:
+            check_range(error, name, value, self.low, self.high, self.unit if unit is None else unit,
+                        low_open=self.low_open, high_open=self.high_open)
+        return value
+
+
+def parameter(default=MISSING, unit: str = "1", description: str = "", *, low: float = -math.inf,
+              high: float = math.inf, low_open: bool = False, high_open: bool = False) -> Field:
+    """A dataclass field with its Declaration (no default: a required field)."""
+    if not description:
+        raise ValueError("a declared parameter needs a description")
+    return field(default=default, metadata={
+        _KEY: Declaration(unit, description, low, high, low_open, high_open)})
+
+
+def required(unit: str, description: str, **bounds) -> Field:
+    """A declared field without a default (e.g. AircraftData's: a data set gives every value)."""
+    return parameter(MISSING, unit, description, **bounds)
+
+
+def declared(cls_or_field, name: str | None = None) -> Declaration:
+    """The Declaration of field `name` of a dataclass (or of a dataclasses.Field)."""
+    f = cls_or_field if name is None else next(f for f in fields(cls_or_field) if f.name == name)
+    return f.metadata[_KEY]
+
+
+def declarations(cls) -> dict[str, Declaration]:
+    """Field name -> Declaration, in field order, of every declared field of a dataclass."""
+    return {f.name: f.metadata[_KEY] for f in fields(cls) if _KEY in f.metadata}
+
+
+def check_declared(error: type[ModelError], owner, prefix: str = "", skip=()) -> None:
+    """Check every declared, bounded field of `owner` in field order (the FMU parameter name is
+    prefix + field name); fields in `skip` are checked elsewhere (a range that depends on another
+    field)."""
+    for name, d in declarations(type(owner)).items():
+        if name not in skip:
+            d.check(error, prefix + name, getattr(owner, name), d.unit_of(owner))
