@@ -124,8 +124,16 @@ class SensorParameters:
         return self
 
 
-def accelerometer(wn: float = 100.0, zeta: float = 0.7, scale_factor_tolerance: float = 0.005,
-                  bias_time_constant: float = 300.0, bias_sigma: float = 0.01,
+# Section 10.3 dynamics (eqs 87, 89): the defaults of accelerometer() and gyroscope() and of the
+# Sensors FMU's accel_wn, accel_zeta, gyro_time_constant.
+ACCEL_WN = 100.0  # rad/s
+ACCEL_ZETA = 0.7  # -
+GYRO_TIME_CONSTANT = 0.01  # s
+
+
+def accelerometer(wn: float = ACCEL_WN, zeta: float = ACCEL_ZETA,
+                  scale_factor_tolerance: float = 0.005, bias_time_constant: float = 300.0,
+                  bias_sigma: float = 0.01,
                   noise_psd: float = ACCEL_NOISE_DENSITY**2,
                   delay: float = DEFAULT_DELAY) -> SensorParameters:
     """Accelerometer chain, section 10.3.1 defaults: H = wn^2/(s^2 + 2 zeta wn s + wn^2) (eq 87).
@@ -140,7 +148,7 @@ def accelerometer(wn: float = 100.0, zeta: float = 0.7, scale_factor_tolerance: 
                             delay).validate()
 
 
-def gyroscope(time_constant: float = 0.01, scale_factor_tolerance: float = 0.002,
+def gyroscope(time_constant: float = GYRO_TIME_CONSTANT, scale_factor_tolerance: float = 0.002,
               bias_time_constant: float = 300.0, bias_sigma: float = 0.001,
               noise_psd: float = GYRO_NOISE_DENSITY**2,
               delay: float = DEFAULT_DELAY) -> SensorParameters:

@@ -14,8 +14,9 @@ from __future__ import annotations
 from operator import attrgetter
 
 from ..common.fmi_frame import SuiteSlave
-from .core import (ACCEL_NOISE_DENSITY, ACCELEROMETER, AXES, DEFAULT_SEED, GYRO_NOISE_DENSITY,
-                   GYROSCOPE, MAX_SEED, InertialMeasurementUnit, accelerometer, gyroscope)
+from .core import (ACCEL_NOISE_DENSITY, ACCEL_WN, ACCEL_ZETA, ACCELEROMETER, AXES, DEFAULT_SEED,
+                   GYRO_NOISE_DENSITY, GYRO_TIME_CONSTANT, GYROSCOPE, MAX_SEED,
+                   InertialMeasurementUnit, accelerometer, gyroscope)
 
 _SENSORS = (ACCELEROMETER, GYROSCOPE)
 _NOISE_DENSITY = {"accel": ACCEL_NOISE_DENSITY, "gyro": GYRO_NOISE_DENSITY}
@@ -70,11 +71,11 @@ class Sensors(SuiteSlave):
         self.declare_parameter("output_sample_period", 0.0, "s",
                                "sample period of the outputs (sample and hold), a whole multiple of "
                                "the step; 0: every step", min=0.0)
-        self.declare_parameter("accel_wn", 100.0, "rad/s",
+        self.declare_parameter("accel_wn", ACCEL_WN, "rad/s",
                                "accelerometer natural frequency wn (eq 87, section 10.3.1)", min=0.0)
-        self.declare_parameter("accel_zeta", 0.7, "1",
+        self.declare_parameter("accel_zeta", ACCEL_ZETA, "1",
                                "accelerometer damping ratio zeta (eq 87, section 10.3.1)", min=0.0)
-        self.declare_parameter("gyro_time_constant", 0.01, "s",
+        self.declare_parameter("gyro_time_constant", GYRO_TIME_CONSTANT, "s",
                                "gyroscope dynamics time constant tau_gyro,d (eq 89, section 10.3.2)",
                                min=0.0)
         for p in _SENSORS:
