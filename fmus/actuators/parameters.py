@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Mapping
 
-from ..common.errors import ParameterError
+from ..common.parameters import with_defaults
 from .core import PADE, PARAMETER_FIELDS, TABLE_1, TRANSPORT, ChannelParameters
 
 
@@ -29,7 +29,6 @@ PARAMETER_DEFAULTS: dict[str, float | bool] = {
     "initial_position_from_command": True,
     "transport_delay": False,
 }
-_SWITCHES = ("initial_position_from_command", "transport_delay")
 
 
 @dataclass(frozen=True)
@@ -43,11 +42,7 @@ class ActuatorSetup:
 
 
 def _complete(values: Mapping[str, object]) -> dict[str, object]:
-    unknown = sorted(set(values) - set(PARAMETER_DEFAULTS))
-    if unknown:
-        raise ParameterError(f"Actuators has no parameter {unknown[0]!r}")
-    merged = {**PARAMETER_DEFAULTS, **values}
-    return {name: bool(value) if name in _SWITCHES else float(value) for name, value in merged.items()}
+    return with_defaults("Actuators", values, PARAMETER_DEFAULTS)
 
 
 def actuator_channels_from_parameters(values: Mapping[str, object]) -> tuple[ChannelParameters, ...]:

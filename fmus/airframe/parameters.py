@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 from typing import Mapping
 
-from ..common.errors import ParameterError
+from ..common.parameters import with_defaults
 from .aircraft import Aircraft
 from .aircraft_data import F16_DOCUMENT, FIELD_NAMES, STANDARD_GRAVITY, AircraftData
 from .core import MAX_INTERNAL_STEP, InitialCondition
@@ -31,7 +31,6 @@ PARAMETER_DEFAULTS: dict[str, str | float] = {
     **{f"initial_{name}": getattr(_DEFAULT_INITIAL, name) for name in INITIAL_FIELDS},
     "max_internal_step": MAX_INTERNAL_STEP,
 }
-_STRINGS = ("aircraft", "aero_model")
 
 
 @dataclass(frozen=True)
@@ -45,12 +44,7 @@ class AirframeSetup:
 
 
 def _complete(values: Mapping[str, object]) -> dict[str, object]:
-    """`values` over the defaults, typed as the FMU declares them; an unknown name is refused."""
-    unknown = sorted(set(values) - set(PARAMETER_DEFAULTS))
-    if unknown:
-        raise ParameterError(f"Airframe has no parameter {unknown[0]!r}")
-    merged = {**PARAMETER_DEFAULTS, **values}
-    return {name: str(value) if name in _STRINGS else float(value) for name, value in merged.items()}
+    return with_defaults("Airframe", values, PARAMETER_DEFAULTS)
 
 
 def aircraft_from_parameters(values: Mapping[str, object]) -> Aircraft:

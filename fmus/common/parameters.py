@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import MISSING, Field, dataclass, field, fields
 
-from .errors import ModelError, check_range
+from .errors import ModelError, ParameterError, check_range
 
 _KEY = "f16sim.parameter"
 
@@ -92,3 +92,14 @@ def check_declared(error: type[ModelError], owner, prefix: str = "", skip=()) ->
     for name, d in declarations(type(owner)).items():
         if name not in skip:
             d.check(error, prefix + name, getattr(owner, name), d.unit_of(owner))
+
+
+def with_defaults(component: str, values, defaults: dict) -> dict:
+    """Every parameter of `defaults` (name -> the FMU's default), `values` over them, each value
+    converted to its default's type (float, int, bool, str), as the FMU holds it; a name the
+    component does not have raises ParameterError."""
+    unknown = sorted(set(values) - set(defaults))
+    if unknown:
+        raise ParameterError(f"{component} has no parameter {unknown[0]!r}")
+    return {name: type(default)(values[name]) if name in values else default
+            for name, default in defaults.items()}
