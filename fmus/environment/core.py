@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass, field
 
 from ..common.errors import InputError, ParameterError, check_finite, check_range
+from ..common.parameters import check_declared, parameter
 from .atmosphere import AtmosphereState, isa
 from .turbulence import NOMINAL_STEP, DrydenTurbulence, TurbulenceParameters
 
@@ -34,12 +35,14 @@ OUTPUT_NAMES = (
 class EnvironmentParameters:
     """Parameters of the environment. Field names are the FMU parameter names."""
 
-    wind_speed: float = 0.0  # m/s, steady wind speed (zero by default)
-    wind_direction: float = 0.0  # rad, direction the wind blows from, clockwise from north
+    wind_speed: float = parameter(0.0, "m/s", "steady wind speed (zero by default)", low=0.0,
+                                  high_open=True)
+    wind_direction: float = parameter(0.0, "rad", "direction the steady wind blows FROM, clockwise "
+                                      "from north (0 from the north, pi/2 from the east)")
     turbulence: TurbulenceParameters = field(default_factory=TurbulenceParameters)
 
     def validate(self) -> "EnvironmentParameters":
-        check_range(ParameterError, "wind_speed", self.wind_speed, 0.0, math.inf, "m/s", high_open=True)
+        check_declared(ParameterError, self)
         check_finite(ParameterError, "wind_direction", self.wind_direction, "any finite angle in rad")
         self.turbulence.validate()
         return self

@@ -7,42 +7,10 @@ parameters of core.EnvironmentParameters and turbulence.TurbulenceParameters, un
 from __future__ import annotations
 
 from ..common.fmi_frame import COMMUNICATION_STEP, SuiteSlave
+from ..common.parameters import declarations
 from .atmosphere import MAX_ALTITUDE, MIN_ALTITUDE
 from .core import OUTPUT_NAMES, EnvironmentModel, EnvironmentParameters
-from .turbulence import INTENSITY_NAMES, MIN_FILTER_AIRSPEED, PARAMETER_NAMES, TurbulenceParameters
-
-_LEVELS = ", ".join(f"{i} {name}" for i, name in enumerate(INTENSITY_NAMES))
-
-# name -> (unit, description, min) of each parameter; defaults come from the parameter classes.
-_PARAMETERS = {
-    "turbulence_intensity": ("1", f"Dryden turbulence intensity level, Integer in [0, 3]: {_LEVELS} "
-                             "(below 1000 ft W20 = 15/30/45 kt, above 2000 ft exceedance probability "
-                             "1e-2/1e-3/1e-5; MIL-F-8785C / MIL-HDBK-1797). Default light "
-                             "(document section 11)", 0),
-    "use_explicit_turbulence": ("1", "true: the explicit_sigma_* and explicit_length_* values replace "
-                                "the altitude tables (turbulence_intensity is then not used)", None),
-    "explicit_sigma_u": ("m/s", "explicit intensity sigma_u (used when use_explicit_turbulence)", 0.0),
-    "explicit_sigma_v": ("m/s", "explicit intensity sigma_v (used when use_explicit_turbulence)", 0.0),
-    "explicit_sigma_w": ("m/s", "explicit intensity sigma_w (used when use_explicit_turbulence)", 0.0),
-    "explicit_length_u": ("m", "explicit length scale L_u (eq 46; used when use_explicit_turbulence)",
-                          0.0),
-    "explicit_length_v": ("m", "explicit length scale L_v, MIL-HDBK-1797 convention: half the "
-                          "MIL-F-8785C L_v (eq 47; used when use_explicit_turbulence)", 0.0),
-    "explicit_length_w": ("m", "explicit length scale L_w, MIL-HDBK-1797 convention: half the "
-                          "MIL-F-8785C L_w (eq 48; used when use_explicit_turbulence)", 0.0),
-    "wingspan": ("m", "wingspan b of the angular gust filters (section 11: 9.5 m)", 0.0),
-    "seed": ("1", "seed of the turbulence noise generator (numpy PCG64), Integer in [0, 2147483647]; "
-             "the same seed gives the same turbulence", None),
-    "turbulence_stationary_start": ("1", "true: the turbulence filters start from their stationary "
-                                    "distribution (no start-up bias); false: from zero state, as the "
-                                    "document (section 11)", None),
-    "angular_gusts_from_document": ("1", "false: gust rates from the MIL-HDBK-1797 filters; true: the "
-                                    "document's static approximation p = pi/(4b)(w - v), "
-                                    "q = pi/(3b) w, r = pi/(4b)(v + w) (eqs 55-57)", None),
-    "wind_speed": ("m/s", "steady wind speed (zero by default)", 0.0),
-    "wind_direction": ("rad", "direction the steady wind blows FROM, clockwise from north "
-                       "(0 from the north, pi/2 from the east)", None),
-}
+from .turbulence import MIN_FILTER_AIRSPEED, PARAMETER_NAMES, TurbulenceParameters
 
 _OUTPUTS = {
     "temperature": ("K", "ISA static temperature T (eqs 36, 38, 40)"),
@@ -61,9 +29,6 @@ _OUTPUTS = {
     "wind_east": ("m/s", "steady wind, east component (NED)"),
     "wind_down": ("m/s", "steady wind, down component (NED; zero: horizontal wind)"),
 }
-
-
-_PARAMETER_MAX = {"turbulence_intensity": 3}
 
 
 class Environment(SuiteSlave):
@@ -91,13 +56,10 @@ class Environment(SuiteSlave):
         for name in OUTPUT_NAMES:
             unit, text = _OUTPUTS[name]
             self.declare_output(name, at_start.outputs[name], unit, text)
-        for name in PARAMETER_NAMES:
-            unit, text, low = _PARAMETERS[name]
-            self.declare_parameter(name, getattr(defaults.turbulence, name), unit, text, min=low,
-                                   max=_PARAMETER_MAX.get(name))
-        for name in ("wind_speed", "wind_direction"):
-            unit, text, low = _PARAMETERS[name]
-            self.declare_parameter(name, getattr(defaults, name), unit, text, min=low)
+        for owner in (defaults.turbulence, defaults):
+            for name, d in declarations(type(owner)).items():
+                self.declare_parameter(name, getattr(owner, name), d.unit, d.description,
+                                       min=d.fmi_min, max=d.fmi_max)
 
     def initialize_model(self) -> None:
         turbulence = TurbulenceParameters(**{name: getattr(self, name) for name in PARAMETER_NAMES})

@@ -72,6 +72,7 @@ from scipy.linalg import solve_discrete_lyapunov
 from scipy.signal import lfilter
 
 from ..common.errors import InputError, ParameterError, check_range
+from ..common.parameters import check_declared, parameter
 
 FT = 0.3048  # m per ft
 KNOT = 1852.0 / 3600.0  # m/s per kt
@@ -171,18 +172,47 @@ def turbulence_scales(altitude: float, intensity: int) -> TurbulenceScales:
 class TurbulenceParameters:
     """Turbulence settings. Field names are the FMU parameter names (error messages name them)."""
 
-    turbulence_intensity: int = LIGHT  # 0 none, 1 light, 2 moderate, 3 severe (section 11: light)
-    use_explicit_turbulence: bool = False  # True: the explicit_* values replace the tables
-    explicit_sigma_u: float = 1.0  # m/s
-    explicit_sigma_v: float = 1.0  # m/s
-    explicit_sigma_w: float = 1.0  # m/s
-    explicit_length_u: float = MEDIUM_LENGTH_U_FT * FT  # m (1750 ft)
-    explicit_length_v: float = 0.5 * MEDIUM_LENGTH_U_FT * FT  # m, 1797 convention (875 ft)
-    explicit_length_w: float = 0.5 * MEDIUM_LENGTH_U_FT * FT  # m, 1797 convention (875 ft)
-    wingspan: float = 9.5  # b, m (section 11)
-    seed: int = 1  # seed of the PCG64 noise generator
-    turbulence_stationary_start: bool = True  # False: the document's zero initial state
-    angular_gusts_from_document: bool = False  # True: eqs 55-57 instead of the 1797 filters
+    # The Environment FMU's parameters: default, unit, description, allowed range.
+    turbulence_intensity: int = parameter(
+        LIGHT, "1", "Dryden turbulence intensity level, Integer in [0, 3]: "
+        + ", ".join(f"{i} {name}" for i, name in enumerate(INTENSITY_NAMES))
+        + " (below 1000 ft W20 = 15/30/45 kt, above 2000 ft exceedance probability 1e-2/1e-3/1e-5; "
+        "MIL-F-8785C / MIL-HDBK-1797). Default light (document section 11)", low=NONE, high=SEVERE)
+    use_explicit_turbulence: bool = parameter(
+        False, "1", "true: the explicit_sigma_* and explicit_length_* values replace the altitude "
+        "tables (turbulence_intensity is then not used)")
+    explicit_sigma_u: float = parameter(
+        1.0, "m/s", "explicit intensity sigma_u (used when use_explicit_turbulence)", low=0.0,
+        high_open=True)
+    explicit_sigma_v: float = parameter(
+        1.0, "m/s", "explicit intensity sigma_v (used when use_explicit_turbulence)", low=0.0,
+        high_open=True)
+    explicit_sigma_w: float = parameter(
+        1.0, "m/s", "explicit intensity sigma_w (used when use_explicit_turbulence)", low=0.0,
+        high_open=True)
+    explicit_length_u: float = parameter(  # 1750 ft
+        MEDIUM_LENGTH_U_FT * FT, "m", "explicit length scale L_u (eq 46; used when "
+        "use_explicit_turbulence)", low=0.0, low_open=True, high_open=True)
+    explicit_length_v: float = parameter(  # 875 ft
+        0.5 * MEDIUM_LENGTH_U_FT * FT, "m", "explicit length scale L_v, MIL-HDBK-1797 convention: "
+        "half the MIL-F-8785C L_v (eq 47; used when use_explicit_turbulence)", low=0.0,
+        low_open=True, high_open=True)
+    explicit_length_w: float = parameter(  # 875 ft
+        0.5 * MEDIUM_LENGTH_U_FT * FT, "m", "explicit length scale L_w, MIL-HDBK-1797 convention: "
+        "half the MIL-F-8785C L_w (eq 48; used when use_explicit_turbulence)", low=0.0,
+        low_open=True, high_open=True)
+    wingspan: float = parameter(
+        9.5, "m", "wingspan b of the angular gust filters (section 11: 9.5 m)", low=0.0,
+        low_open=True, high_open=True)
+    seed: int = parameter(  # the range is checked in validate: the message names the integer range
+        1, "1", "seed of the turbulence noise generator (numpy PCG64), Integer in [0, 2147483647]; "
+        "the same seed gives the same turbulence")
+    turbulence_stationary_start: bool = parameter(
+        True, "1", "true: the turbulence filters start from their stationary distribution (no "
+        "start-up bias); false: from zero state, as the document (section 11)")
+    angular_gusts_from_document: bool = parameter(
+        False, "1", "false: gust rates from the MIL-HDBK-1797 filters; true: the document's static "
+        "approximation p = pi/(4b)(w - v), q = pi/(3b) w, r = pi/(4b)(v + w) (eqs 55-57)")
 
     def validate(self) -> "TurbulenceParameters":
         """Raise ParameterError naming the first unusable parameter; return self if all are fine."""
@@ -191,12 +221,7 @@ class TurbulenceParameters:
             raise ParameterError(
                 f"turbulence_intensity = {level!r} is not an intensity level; allowed: "
                 + ", ".join(f"{i} ({name})" for i, name in enumerate(INTENSITY_NAMES)))
-        inf = math.inf
-        for name in ("explicit_sigma_u", "explicit_sigma_v", "explicit_sigma_w"):
-            check_range(ParameterError, name, getattr(self, name), 0.0, inf, "m/s", high_open=True)
-        for name in ("explicit_length_u", "explicit_length_v", "explicit_length_w", "wingspan"):
-            check_range(ParameterError, name, getattr(self, name), 0.0, inf, "m",
-                        low_open=True, high_open=True)
+        check_declared(ParameterError, self, skip=("turbulence_intensity",))
         if not isinstance(self.seed, int) or not 0 <= self.seed <= 2**31 - 1:
             raise ParameterError(f"seed = {self.seed!r} is outside the allowed range [0, 2147483647]")
         return self
