@@ -10,8 +10,9 @@ dataclass field metadata. The core's validation and the facade's FMI declaration
 
 The range is the one `errors.check_range` checks, open or closed at each end; the FMI min/max
 are its finite ends (FMI's min and max are closed: an open end such as mass > 0 is declared as
-min = 0, and the core refuses 0 itself). A unit may name another field of the same object in
-braces ("{unit}/s"): an actuator channel's rate is rad/s or N/s by its own `unit` field.
+min = 0, and the core refuses 0 itself). A unit or description may name an attribute of the same
+object in braces ("{unit}/s"): an actuator channel's rate is rad/s or N/s by its own `unit` field,
+a sensor's description names its own section.
 """
 from __future__ import annotations
 
@@ -49,8 +50,12 @@ class Declaration:
         return self.high if math.isfinite(self.high) else None
 
     def unit_of(self, owner) -> str:
-        """The unit, with any {field} filled in from `owner` (an instance of the dataclass)."""
-        return self.unit.format_map({f.name: getattr(owner, f.name) for f in fields(owner)})
+        """The unit, with any {attribute} filled in from `owner` (an instance of the dataclass)."""
+        return self.unit.format_map(_Attributes(owner))
+
+    def description_of(self, owner) -> str:
+        """The description, with any {attribute} (or {attribute:format}) filled in from `owner`."""
+        return self.description.format_map(_Attributes(owner))
 
     def check(self, error: type[ModelError], name: str, value: float, unit: str | None = None) -> float:
         """`value` if within the range, else `error` naming `name`, the value and the range."""
@@ -58,6 +63,17 @@ class Declaration:
             check_range(error, name, value, self.low, self.high, self.unit if unit is None else unit,
                         low_open=self.low_open, high_open=self.high_open)
         return value
+
+
+class _Attributes(dict):
+    """str.format_map's view of an object: {name} is getattr(owner, name), properties included."""
+
+    def __init__(self, owner):
+        super().__init__()
+        self._owner = owner
+
+    def __missing__(self, key: str):
+        return getattr(self._owner, key)
 
 
 def parameter(default=MISSING, unit: str = "1", description: str = "", *, low: float = -math.inf,

@@ -53,6 +53,7 @@ from scipy.signal import lfilter, tf2ss
 
 from ..common.delay import DelayLine
 from ..common.errors import InputError, ParameterError, check_finite, check_range
+from ..common.parameters import check_declared, required
 from ..common.lti import zoh
 
 INF = math.inf
@@ -90,11 +91,33 @@ class SensorParameters:
     unit: str  # unit of the measured quantity: "m/s2" or "rad/s"
     numerator: tuple[float, ...]  # H(s) numerator, descending powers of s (eqs 87, 89)
     denominator: tuple[float, ...]  # H(s) denominator, descending powers of s
-    scale_factor_tolerance: float  # K is drawn uniformly in [1 - tol, 1 + tol] (-)
-    bias_time_constant: float  # tau_b (s), eq 82; inf: a constant turn-on bias
-    bias_sigma: float  # sigma_b, stationary bias standard deviation (unit), eq 84
-    noise_psd: float  # N^2, two-sided PSD of the white noise (unit^2 s = unit^2/Hz), eq 85
-    delay: float  # pure delay T (s), eq 80; a whole number of steps
+    # The Sensors FMU parameters <name>_<field>: unit, description, allowed range.
+    scale_factor_tolerance: float = required(  # K must stay positive
+        "1", "{name}: half-width of the uniform scale-factor draw, K in [1 - tol, 1 + tol] "
+        "(section {section})", low=0.0, high=1.0, high_open=True)
+    bias_time_constant: float = required(  # inf: a constant turn-on bias
+        "s", "{name}: bias correlation time tau of the Gauss-Markov bias (eq 82, section {section})",
+        low=0.0, low_open=True)
+    bias_sigma: float = required(
+        "{unit}", "{name}: stationary bias standard deviation sigma_b (eq 84, section {section})",
+        low=0.0, high_open=True)
+    noise_psd: float = required(  # unit^2 s = unit^2/Hz
+        "{psd_unit}", "{name}: two-sided power spectral density N^2 of the white noise (eq 85); "
+        "N = {noise_density:g} {unit}/sqrt(Hz), the noise density of section {section}, squared "
+        "(FMI units cannot hold 1/sqrt(Hz)); per-sample std sqrt(N^2/Ts)", low=0.0, high_open=True)
+    delay: float = required(  # a whole number of steps
+        "s", "{name}: pure time delay T (eq {output_equation}), a whole multiple of the step (not "
+        "given by the document: assumed)", low=0.0, high_open=True)
+
+    @property
+    def section(self) -> str:
+        """The document's section of this sensor."""
+        return {"accel": "10.3.1", "gyro": "10.3.2"}[self.name]
+
+    @property
+    def output_equation(self) -> int:
+        """The document's equation of the measured output (eq 86 accelerometer, 88 gyroscope)."""
+        return {"accel": 86, "gyro": 88}[self.name]
 
     @property
     def noise_density(self) -> float:
@@ -109,15 +132,7 @@ class SensorParameters:
     def validate(self) -> "SensorParameters":
         """Raise ParameterError naming the first non-physical parameter; return self if all are fine."""
         n = self.name
-        check_range(ParameterError, f"{n}_scale_factor_tolerance", self.scale_factor_tolerance,
-                    0.0, 1.0, "1", high_open=True)  # K must stay positive
-        check_range(ParameterError, f"{n}_bias_time_constant", self.bias_time_constant,
-                    0.0, INF, "s", low_open=True)
-        check_range(ParameterError, f"{n}_bias_sigma", self.bias_sigma, 0.0, INF, self.unit,
-                    high_open=True)
-        check_range(ParameterError, f"{n}_noise_psd", self.noise_psd, 0.0, INF, self.psd_unit,
-                    high_open=True)
-        check_range(ParameterError, f"{n}_delay", self.delay, 0.0, INF, "s", high_open=True)
+        check_declared(ParameterError, self, prefix=f"{n}_")
         if len(self.numerator) >= len(self.denominator) + 1 or self.denominator[-1] == 0.0:
             raise ParameterError(f"{n}: H(s) = {self.numerator}/{self.denominator} must be proper "
                                  "with no pole at s = 0")

@@ -14,13 +14,12 @@ from __future__ import annotations
 from operator import attrgetter
 
 from ..common.fmi_frame import SuiteSlave
-from .core import (ACCEL_NOISE_DENSITY, ACCEL_WN, ACCEL_ZETA, ACCELEROMETER, AXES, DEFAULT_SEED,
-                   GYRO_NOISE_DENSITY, GYRO_TIME_CONSTANT, GYROSCOPE, MAX_SEED,
-                   InertialMeasurementUnit, accelerometer, gyroscope)
+from ..common.parameters import declarations
+from .core import (ACCEL_WN, ACCEL_ZETA, ACCELEROMETER, AXES, DEFAULT_SEED, GYRO_TIME_CONSTANT,
+                   GYROSCOPE, MAX_SEED, InertialMeasurementUnit, SensorParameters, accelerometer,
+                   gyroscope)
 
 _SENSORS = (ACCELEROMETER, GYROSCOPE)
-_NOISE_DENSITY = {"accel": ACCEL_NOISE_DENSITY, "gyro": GYRO_NOISE_DENSITY}
-_SECTION = {"accel": "10.3.1", "gyro": "10.3.2"}
 _TRUE_TEXT = {"specific_force": "true specific force along body {a} (non-gravitational "
                                 "acceleration (F_aero + T)/m)",
               "angular_rate": "true body angular rate about body {a} ({rate})"}
@@ -51,7 +50,7 @@ class Sensors(SuiteSlave):
             for a in AXES:
                 self.declare_output(f"{p.quantity}_{a}_measured", 0.0, p.unit,
                                     f"measured {p.quantity.replace('_', ' ')} along body {a} "
-                                    f"(eq {86 if p.name == 'accel' else 88})")
+                                    f"(eq {p.output_equation})")
         for p in _SENSORS:
             for a in AXES:
                 self.declare_output(f"{p.name}_bias_{a}_truth", 0.0, p.unit,
@@ -79,25 +78,10 @@ class Sensors(SuiteSlave):
                                "gyroscope dynamics time constant tau_gyro,d (eq 89, section 10.3.2)",
                                min=0.0)
         for p in _SENSORS:
-            s, sec = p.name, _SECTION[p.name]
-            self.declare_parameter(f"{s}_scale_factor_tolerance", p.scale_factor_tolerance, "1",
-                                   f"{s}: half-width of the uniform scale-factor draw, "
-                                   f"K in [1 - tol, 1 + tol] (section {sec})", min=0.0, max=1.0)
-            self.declare_parameter(f"{s}_bias_time_constant", p.bias_time_constant, "s",
-                                   f"{s}: bias correlation time tau of the Gauss-Markov bias "
-                                   f"(eq 82, section {sec})", min=0.0)
-            self.declare_parameter(f"{s}_bias_sigma", p.bias_sigma, p.unit,
-                                   f"{s}: stationary bias standard deviation sigma_b "
-                                   f"(eq 84, section {sec})", min=0.0)
-            self.declare_parameter(f"{s}_noise_psd", p.noise_psd, p.psd_unit,
-                                   f"{s}: two-sided power spectral density N^2 of the white noise "
-                                   f"(eq 85); N = {_NOISE_DENSITY[s]:g} {p.unit}/sqrt(Hz), the noise "
-                                   f"density of section {sec}, squared (FMI units cannot hold "
-                                   f"1/sqrt(Hz)); per-sample std sqrt(N^2/Ts)", min=0.0)
-            self.declare_parameter(f"{s}_delay", p.delay, "s",
-                                   f"{s}: pure time delay T (eq {86 if s == 'accel' else 88}), a whole "
-                                   "multiple of the step (not given by the document: assumed)",
-                                   min=0.0)
+            s = p.name
+            for field, d in declarations(SensorParameters).items():
+                self.declare_parameter(f"{s}_{field}", getattr(p, field), d.unit_of(p),
+                                       d.description_of(p), min=d.fmi_min, max=d.fmi_max)
             for a in AXES:
                 self.declare_parameter(f"{s}_scale_factor_{a}", 1.0, "1",
                                        f"{s}: scale factor K of axis {a}, used when "
@@ -116,8 +100,7 @@ class Sensors(SuiteSlave):
         self._publish()
 
     def _chain_values(self, s: str) -> dict[str, float]:
-        return {f: float(getattr(self, f"{s}_{f}")) for f in
-                ("scale_factor_tolerance", "bias_time_constant", "bias_sigma", "noise_psd", "delay")}
+        return {f: float(getattr(self, f"{s}_{f}")) for f in declarations(SensorParameters)}
 
     def step_model(self, current_time: float, step_size: float) -> None:
         true = self._input_values(self)
