@@ -153,13 +153,12 @@ def _build_fmus(args) -> int:
 
 def _trim(args) -> int:
     from .linearize import linearize, modes, modes_report, save_modes, with_actuators, with_sensors
-    from ..fmus.airframe.aircraft_data import F16_DOCUMENT
-    from ..fmus.airframe.data_sets import build_aircraft
+    from ..fmus.airframe.parameters import aircraft_from_parameters
     from ..fmus.common.errors import ParameterError
     from .trim import DEG, FlightCondition, TrimError, save_trim, trim
 
     try:
-        aircraft = build_aircraft(args.aircraft, F16_DOCUMENT, args.cg_position)
+        aircraft = aircraft_from_parameters({"aircraft": args.aircraft, "cg_position": args.cg_position})
         result = trim(FlightCondition(
             airspeed=args.airspeed, altitude=args.altitude, flight_path_angle=args.gamma_deg * DEG,
             turn_rate=args.turn_rate_deg_s * DEG,

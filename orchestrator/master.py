@@ -21,7 +21,7 @@ import math
 import signal
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from operator import itemgetter
 from pathlib import Path
 from typing import Callable
@@ -30,7 +30,7 @@ import numpy as np
 
 from ..fmus.build import FMU_FOLDERS
 from .fmu_instance import FmuError, FmuInstance
-from .system import COMMANDS, SystemDescription
+from .system import COMMANDS, BindingError, SystemDescription, bound_parameters
 
 SCHEMES = ("gauss-seidel", "jacobi")
 WARNING = 1  # fmi2Warning: a status above it is a failure
@@ -52,6 +52,15 @@ class FmiComponent:
         self.name = name
         self.instance = FmuInstance(fmu_path, instance_name=name)
         self.variables = self.instance.variables
+
+    def parameter_values(self) -> dict:
+        """Parameter name -> the value the FMU holds (read through fmi2Get*: after initialisation,
+        the value it received or its own default, bit for bit)."""
+        names = [v.name for v in self.variables.values() if v.causality == "parameter"]
+        convert = {"Real": float, "Integer": int, "Boolean": bool,
+                   "String": lambda b: b.decode() if isinstance(b, bytes) else str(b)}
+        return {name: convert[self.variables[name].type](value)
+                for name, value in zip(names, self.instance.get(*names))}
 
     def initialize(self, parameters: dict, inputs: dict, start_time: float) -> None:
         try:
@@ -126,6 +135,12 @@ class InProcessComponent:
         self.variables = {v.name: v for v in self.slave.vars.values()}
         self._binding = None
 
+    def parameter_values(self) -> dict:
+        """Parameter name -> the value the facade holds (after initialisation: the value it
+        received or its own default)."""
+        return {v.name: getattr(self.slave, v.name) for v in self.variables.values()
+                if v.causality.name == "parameter"}
+
     def reset(self) -> None:
         """As fmi2Reset in pythonfmu: a new facade object, bound as the old one was."""
         self.slave = self._facade(instance_name=self.name, resources=None)
@@ -185,6 +200,10 @@ class RunResult:
     failed: bool
     wall_time: float
     steps: int
+    # Per component, every parameter value it holds after initialisation: its own default, or the
+    # value the system description, the caller or a binding gave it (orchestrator/system.py),
+    # read back from the component. run.json.
+    parameters: dict[str, dict] = field(default_factory=dict)
 
     @property
     def real_time_factor(self) -> float:
@@ -214,7 +233,10 @@ def simulate(system: SystemDescription, fmu_paths: dict[str, Path] | None, *,
 
     fmu_paths: model name -> .fmu (mode "fmi"); ignored in mode "monolithic".
     commands: command name -> function of t (SI); a connection "Commands.<name>" feeds it.
-    parameters: per component, extra parameter values (over the system description's).
+    parameters: per component, extra parameter values (over the system description's); the
+    system's parameter bindings are applied on top (system.bound_parameters; a contradicting or
+    refused value raises StepFailure naming the component). RunResult.parameters records every
+    parameter value each component received.
     record: per component, the outputs to record (default: every Real output).
     stop_conditions: checked after every step; stop_on_nan: stop when a recorded value is NaN.
     A failure part-way returns what was recorded, with the reason and the time.
@@ -240,6 +262,10 @@ def simulate(system: SystemDescription, fmu_paths: dict[str, Path] | None, *,
         if mode != "fmi" or missing:
             raise ValueError(f"instances: expected an FmiComponent for every component in mode 'fmi'; "
                              f"mode = {mode!r}, missing: {', '.join(missing) or 'none'}")
+    try:
+        given = bound_parameters(system, parameters)
+    except BindingError as exc:
+        raise StepFailure(exc.component, str(exc)) from exc
     components = {}
     try:
         for name, model in system.components.items():
@@ -249,7 +275,7 @@ def simulate(system: SystemDescription, fmu_paths: dict[str, Path] | None, *,
             else:
                 components[name] = (FmiComponent(name, fmu_paths[model]) if mode == "fmi"
                                      else InProcessComponent(name, model))
-        return _run(system, components, n_steps, step, start_time, commands, parameters or {},
+        return _run(system, components, n_steps, step, start_time, commands, given,
                     record, decimation, stop_conditions, stop_on_nan, scheme, progress,
                     consistent_initialization)
     finally:
@@ -317,8 +343,7 @@ def _run(system, components, n_steps, h, t0, commands, parameters, record, decim
         inputs = {c.target_variable: bus[position[(c.source_component, c.source_variable)]]
                   for c in system.inputs_of(name)}
         used[name] = {k: v for k, v in inputs.items() if v is not None}
-        components[name].initialize({**system.parameters.get(name, {}), **parameters.get(name, {})},
-                                    used[name], t0)
+        components[name].initialize(parameters[name], used[name], t0)
         first, end = spans[name]
         bus[first:end] = components[name].get_live()
 
@@ -332,6 +357,7 @@ def _run(system, components, n_steps, h, t0, commands, parameters, record, decim
         if stale(name):
             components[name].reset()
             initialize(name)
+    received = {name: components[name].parameter_values() for name in order}
 
     signal_names = [f"{COMMANDS}.{n}" for n in command_names] + [
         f"{name}.{v}" for name in order for v in recorded[name]]
@@ -403,7 +429,7 @@ def _run(system, components, n_steps, h, t0, commands, parameters, record, decim
         comp, var = name.split(".", 1)
         units[name] = _unit(components.get(comp), var)
     return RunResult(times[:rows].copy(), {n: data[:rows, j].copy() for j, n in enumerate(signal_names)},
-                     units, stop_reason, t, failed, wall, k + 1 if not failed else k)
+                     units, stop_reason, t, failed, wall, k + 1 if not failed else k, received)
 
 
 def _gatherer(plan: list[int]):

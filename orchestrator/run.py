@@ -58,6 +58,7 @@ def run_scenario(which: str | Path | scenarios.Scenario, out: Path | None = None
         if not result.units[f"Commands.{channel}"]:
             result.units[f"Commands.{channel}"] = profile.unit
     info = {"scenario": sc.resolved(), "mode": mode, "started_utc": started.isoformat(),
+            "parameters": result.parameters,  # every value each FMU received (system.py, bindings)
             "seeds": {f"{c}.{k}": v for c, ps in sc.parameters.items() for k, v in ps.items()
                       if "seed" in k},
             "fmu_source_digests": digests, "fmu_export_libraries": libraries, "versions": _versions(),

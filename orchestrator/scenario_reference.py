@@ -92,7 +92,11 @@ def _facade(model: str):
 
 
 def _parameters(model: str) -> list[str]:
-    """Every parameter of an FMU: name, unit, default, range, description (from its facade)."""
+    """Every parameter of an FMU: name, unit, default, range, description (from its facade); a
+    parameter the system description binds to another FMU's says so instead of a default."""
+    from .system import f16_system
+
+    system = f16_system()
     instance = _facade(model)
     rows = []
     for v in instance.vars.values():
@@ -101,8 +105,10 @@ def _parameters(model: str) -> list[str]:
         attributes = instance._type_attributes.get(v.name, {})
         kind = type(v).__name__
         unit = attributes.get("unit", "-") if kind == "Real" else kind.lower()
-        rows.append([f"`{v.name}`", "-" if unit == "1" else unit, _toml(getattr(instance, v.name)),
-                     _range(attributes), v.description])
+        binding = system.binding_of(model, v.name)
+        default = (f"bound: {binding.description}; not settable" if binding
+                   else _toml(getattr(instance, v.name)))
+        rows.append([f"`{v.name}`", "-" if unit == "1" else unit, default, _range(attributes), v.description])
     return _table(["parameter", "unit", "default", "range", "meaning"], rows)
 
 

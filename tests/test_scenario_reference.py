@@ -71,8 +71,11 @@ def test_the_documented_initial_condition_and_trim_defaults_are_the_models():
 def test_every_documented_fmu_parameter_is_accepted_and_unknown_keys_are_refused():
     turbulence = documented("`[turbulence]`")
     assert turbulence["seed"][0] == "integer" and "turbulence_intensity" in turbulence
-    sc = scenario.from_dict({"turbulence": {"wingspan": float(turbulence["wingspan"][1])}})
-    assert sc.parameters["Environment"]["wingspan"] == 9.5
+    sc = scenario.from_dict({"turbulence": {"wind_speed": float(turbulence["wind_speed"][1])}})
+    assert sc.parameters["Environment"]["wind_speed"] == 0.0
+    assert turbulence["wingspan"][1].startswith("bound: ")  # derived from the aircraft: refused if set
+    with pytest.raises(scenario.ScenarioError, match="Environment.wingspan is bound to"):
+        scenario.from_dict({"turbulence": {"wingspan": 9.5}})
     with pytest.raises(scenario.ScenarioError, match="Environment has no parameter 'wingspn'"):
         scenario.from_dict({"turbulence": {"wingspn": 9.5}})
     text = scenario_reference.reference()
