@@ -8,3 +8,15 @@ Each FMU folder holds
 
 ``build.py`` turns a folder into an ``.fmu`` (see its docstring for how module names are kept unique).
 """
+
+# The compiled physics kernels where they can be built (fmus/kernels.py; F16SIM_KERNELS=plain: none).
+# An import cannot report to the user; a bad F16SIM_KERNELS is one line on stderr, then plain Python
+# (build-fmus refuses it, and tests/test_kernels.py fails when "compiled" was asked for and not taken).
+from . import kernels as _kernels  # noqa: E402
+
+try:
+    _kernels.use_in_process()
+except _kernels.KernelError as _exc:
+    import sys as _sys
+    print(f"f16sim: {_exc}; the plain Python kernels are used", file=_sys.stderr)
+    _kernels.use_plain_in_process(str(_exc))

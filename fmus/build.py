@@ -43,6 +43,7 @@ from importlib.metadata import requires, version
 from pathlib import Path
 from xml.etree import ElementTree
 
+from . import kernels
 from .export import (CHOICES, F16SIM, PLATFORM, PYTHON_CONFIG, ExportLibrary, ExportLibraryError, export_library,
                      python_config_text)
 
@@ -95,6 +96,7 @@ class BuildResult:
     built: bool  # False: the existing FMU was up to date
     seconds: float
     export_library: str  # which native library the FMU carries (ExportLibrary.describe)
+    kernels: str = ""  # compiled or plain physics kernels (fmus/kernels.py, Kernels.describe)
 
 
 def source_files(folder: str, source_root: Path = FMUS_DIR) -> list[Path]:
@@ -113,6 +115,8 @@ def source_digest(name: str, source_root: Path = FMUS_DIR, library: ExportLibrar
     library = library or export_library()
     h = hashlib.sha256()
     h.update(f"pythonfmu=={version('pythonfmu')}\nexport={library.digest}\n".encode())
+    h.update(f"kernels={kernels.build_key()}\n".encode())  # compiled and plain FMUs differ
+    h.update((FMUS_DIR / "kernels.py").read_bytes())
     h.update(Path(__file__).read_bytes())  # the build recipe itself (entry module, layout)
     for f in source_files(FMU_FOLDERS[name], source_root):
         h.update(f.relative_to(source_root).as_posix().encode() + b"\0")
@@ -165,9 +169,13 @@ def package_name(name: str, digest: str) -> str:
 
 def recorded_digest(fmu: Path) -> str | None:
     """The source digest an existing FMU was built from, or None if unknown/unreadable."""
+    return _recorded(fmu, "source_digest")
+
+
+def _recorded(fmu: Path, key: str) -> str | None:
     try:
         with zipfile.ZipFile(fmu) as z:
-            return json.loads(z.read(f"resources/{BUILD_INFO}"))["source_digest"]
+            return json.loads(z.read(f"resources/{BUILD_INFO}"))[key]
     except (OSError, KeyError, ValueError, zipfile.BadZipFile):
         return None
 
@@ -191,7 +199,8 @@ def build_fmu(name: str, out_dir: Path = DEFAULT_BUILD_DIR, force: bool = False,
         library = export_library(library)
     digest = source_digest(name, source_root, library)
     if not force and target.exists() and recorded_digest(target) == digest:
-        return BuildResult(name, target, digest, False, time.perf_counter() - start, library.describe())
+        return BuildResult(name, target, digest, False, time.perf_counter() - start, library.describe(),
+                           _recorded(target, "kernels") or "")
     with tempfile.TemporaryDirectory(prefix=f"f16sim_build_{name}_") as tmp:
         partial = Path(tmp) / f"{name}.fmu"
         env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
@@ -206,7 +215,8 @@ def build_fmu(name: str, out_dir: Path = DEFAULT_BUILD_DIR, force: bool = False,
         staged = out_dir / f".{name}.fmu.{os.getpid()}.tmp"
         shutil.copyfile(partial, staged)
         os.replace(staged, target)
-    return BuildResult(name, target, digest, True, time.perf_counter() - start, library.describe())
+    return BuildResult(name, target, digest, True, time.perf_counter() - start, library.describe(),
+                       _recorded(target, "kernels") or "")
 
 
 def build_all(out_dir: Path = DEFAULT_BUILD_DIR, force: bool = False,
@@ -230,6 +240,7 @@ def _build_here(name: str, dest: Path, digest: str, source_root: Path, kind: str
             dst = pkg / f.relative_to(source_root)
             dst.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(f, dst)
+        compiled = kernels.compile_fmu_package(pkg, package, folder)  # extension modules beside the .py
         entry = stage / f"{package}_entry.py"
         template = ENTRY_MODULE if kind == F16SIM else PYTHONFMU_ENTRY_MODULE
         entry.write_text(template.format(name=name, package=package, folder=folder))
@@ -237,7 +248,7 @@ def _build_here(name: str, dest: Path, digest: str, source_root: Path, kind: str
         info.write_text(json.dumps({
             "fmu": name, "source_digest": digest, "package": package,
             "suite_version": version("f16sim"), "pythonfmu_version": version("pythonfmu"),
-            "export_library": kind,
+            "export_library": kind, "kernels": compiled.describe(),
         }, indent=2))
         requirements = runtime_requirements(name, source_root)
         (stage / REQUIREMENTS).write_text(requirements_text(name, requirements))
@@ -311,12 +322,12 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         results = build_all(args.out, args.force, args.names or None, args.export_library)
-    except ExportLibraryError as exc:
+    except (ExportLibraryError, kernels.KernelError) as exc:
         print(f"f16sim build-fmus: {exc}", file=sys.stderr)
         return 2
     for r in results:
         state = "built     " if r.built else "up to date"
-        print(f"{state} {r.path}  (sources {r.digest}, {r.seconds:.2f} s; {r.export_library})")
+        print(f"{state} {r.path}  (sources {r.digest}, {r.seconds:.2f} s; {r.export_library}; {r.kernels})")
     return 0
 
 

@@ -69,6 +69,13 @@ def linear_aerodynamics(ac: AircraftData) -> AerodynamicLoads:
     moments qbar S (b Cl, c Cm, b Cn) (eqs 68-73). qbar S * x/(2V) = 1/4 rho V S x, so the rate
     terms vanish with V without a division by V.
     """
+    # C doubles where compiled (fmus/kernels.py); the closure below keeps them as such.
+    s: float; b: float; c: float; CL0: float; CL_alpha: float; CL_de: float; CL_q: float  # noqa: E702
+    CD0: float; CD_alpha2: float; CD_de: float  # noqa: E702
+    CY_beta: float; CY_da: float; CY_dr: float; CY_p: float; CY_r: float  # noqa: E702
+    Cl_beta: float; Cl_da: float; Cl_dr: float; Cl_p: float; Cl_r: float  # noqa: E702
+    Cm0: float; Cm_alpha: float; Cm_de: float; Cm_q: float  # noqa: E702
+    Cn_beta: float; Cn_da: float; Cn_dr: float; Cn_p: float; Cn_r: float  # noqa: E702
     s, b, c = ac.wing_area, ac.wing_span, ac.mean_chord
     CL0, CL_alpha, CL_de, CL_q = ac.CL0, ac.CL_alpha, ac.CL_de, ac.CL_q
     CD0, CD_alpha2, CD_de = ac.CD0, ac.CD_alpha2, ac.CD_de
@@ -77,7 +84,8 @@ def linear_aerodynamics(ac: AircraftData) -> AerodynamicLoads:
     Cm0, Cm_alpha, Cm_de, Cm_q = ac.Cm0, ac.Cm_alpha, ac.Cm_de, ac.Cm_q
     Cn_beta, Cn_da, Cn_dr, Cn_p, Cn_r = ac.Cn_beta, ac.Cn_da, ac.Cn_dr, ac.Cn_p, ac.Cn_r
 
-    def loads(rho, speed, alpha, beta, ca, sa, cb, sb, p_r, q_r, r_r, da, de, dr):
+    def loads(rho: float, speed: float, alpha: float, beta: float, ca: float, sa: float, cb: float,
+              sb: float, p_r: float, q_r: float, r_r: float, da: float, de: float, dr: float):
         qs = 0.5 * rho * speed * speed * s  # qbar S, eq 64 (N)
         rate = 0.25 * rho * speed * s  # (kg/s)
         qs_b, qs_c = qs * b, qs * c

@@ -27,7 +27,9 @@ reported (C_bw = I).
 
 Integration: classic RK4 at an internal step of at most 1 ms (document section 11), larger
 communication steps sub-stepped, inputs held over the step, quaternion renormalised after every
-internal step. Pure-Python float arithmetic: on 3-vectors it is several times faster than numpy.
+internal step. Float arithmetic on scalars (on 3-vectors several times faster than numpy in
+Python); the `float` declarations of the hot functions make the locals C doubles where the module is
+compiled (fmus/kernels.py: same source, same numbers), and are mere annotations in plain Python.
 
 The document's 22 "states" (V, alpha, beta, gamma, mu, chi, p, q, r, phi, theta, psi, q0..q3,
 x_N, y_E, z_D, u, v, w) are outputs computed from the 13 integrated states (`AirframeModel.outputs`).
@@ -135,6 +137,7 @@ def thrust_loads(ac: Aircraft, thrust: float, nozzle_yaw: float, nozzle_pitch: f
 
     nozzle_pitch = dz and nozzle_yaw = dy (rad), sections 4.2 and 8.1; thrust = T_E (N).
     """
+    t: float; x: float; y: float; z: float; tx: float; ty: float; tz: float  # noqa: E702
     t = ac.nozzle_loss * thrust
     tx = t * math.cos(nozzle_pitch) * math.cos(nozzle_yaw)
     ty = t * math.cos(nozzle_pitch) * math.sin(nozzle_yaw)
@@ -147,6 +150,10 @@ def thrust_loads(ac: Aircraft, thrust: float, nozzle_yaw: float, nozzle_pitch: f
 def _advanced(x: Sequence[float], h: float, d: Sequence[float]) -> tuple[float, ...]:
     """The RK4 stage state x + h d (13 values). Written out element by element: twice as fast as a
     list comprehension, and RK4 forms three of these per step."""
+    u: float; v: float; w: float; p: float; q: float; r: float  # noqa: E702
+    q0: float; q1: float; q2: float; q3: float; x_n: float; y_e: float; z_d: float  # noqa: E702
+    du: float; dv: float; dw: float; dp: float; dq: float; dr: float  # noqa: E702
+    dq0: float; dq1: float; dq2: float; dq3: float; dx_n: float; dy_e: float; dz_d: float  # noqa: E702
     u, v, w, p, q, r, q0, q1, q2, q3, x_n, y_e, z_d = x
     du, dv, dw, dp, dq, dr, dq0, dq1, dq2, dq3, dx_n, dy_e, dz_d = d
     return (u + h * du, v + h * dv, w + h * dw, p + h * dp, q + h * dq, r + h * dr,
@@ -251,6 +258,17 @@ class AirframeModel:
         for_outputs=True stops after the loads and returns what `output_values` needs instead:
         (C_bn row by row, V, alpha, beta, ca, sa, cb, sb, F_aero, M_aero, T_b, M_T).
         """
+        # C doubles where compiled (module docstring); every other local follows from these.
+        u: float; v: float; w: float; p: float; q: float; r: float  # noqa: E702
+        q0: float; q1: float; q2: float; q3: float; z_d: float  # noqa: E702
+        da: float; de: float; dr: float; thrust: float; throttle: float  # noqa: E702
+        ex: float; ey: float; ez: float; emx: float; emy: float; emz: float  # noqa: E702
+        tu: float; tv: float; tw: float; pg: float; qg: float; rg: float  # noqa: E702
+        wn: float; we: float; wd: float; rho: float; speed_of_sound: float  # noqa: E702
+        m: float; ixx: float; iyy: float; izz: float; ixz: float  # noqa: E702
+        i11: float; i22: float; i13: float; i33: float; g: float  # noqa: E702
+        fx: float; fy: float; fz: float; roll: float; pitch: float; yaw: float; t_e: float  # noqa: E702
+        ca: float; sa: float; cb: float; sb: float; beta: float  # noqa: E702
         u, v, w, p, q, r, q0, q1, q2, q3, _, _, z_d = x
         (da, de, dr, thrust, throttle, ex, ey, ez, emx, emy, emz,
          tu, tv, tw, pg, qg, rg, wn, we, wd, rho, speed_of_sound) = self._held
@@ -323,13 +341,15 @@ class AirframeModel:
     def _rk4(self, dt: float) -> None:
         x = self.state
         evaluate = self._evaluate
-        half = 0.5 * dt
+        half: float = 0.5 * dt
         k1 = evaluate(x)
         k2 = evaluate(_advanced(x, half, k1))
         k3 = evaluate(_advanced(x, half, k2))
         k4 = evaluate(_advanced(x, dt, k3))
-        sixth = dt / 6.0
+        sixth: float = dt / 6.0
+        a: float; b1: float; b2: float; b3: float; b4: float  # noqa: E702
         new = [a + sixth * (b1 + 2.0 * (b2 + b3) + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
+        norm: float
         # Renormalise the quaternion: RK4 keeps |q| = 1 only to its truncation error.
         norm = sqrt(new[6] * new[6] + new[7] * new[7] + new[8] * new[8] + new[9] * new[9])
         new[6] /= norm
@@ -354,6 +374,11 @@ class AirframeModel:
         A tuple, not a dict: the facade publishes it every step (`outputs` gives the names).
         """
         x = self.state
+        c11: float; c12: float; c13: float; c21: float; c22: float; c23: float  # noqa: E702
+        c31: float; c32: float; c33: float; speed: float; ca: float; sa: float; cb: float  # noqa: E702
+        sb: float; fx: float; fy: float; fz: float; tx: float; ty: float; tz: float  # noqa: E702
+        u: float; v: float; w: float; z_d: float; rho: float; speed_of_sound: float  # noqa: E702
+        m: float; g: float  # noqa: E702
         (c11, c12, c13, c21, c22, c23, c31, c32, c33, speed, alpha, beta, ca, sa, cb, sb,
          fx, fy, fz, la, ma, na, tx, ty, tz, mtx, mty, mtz) = self._evaluate(x, for_outputs=True)
         u, v, w, p, q, r, q0, q1, q2, q3, x_n, y_e, z_d = x

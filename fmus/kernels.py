@@ -1,0 +1,262 @@
+"""Compiled physics kernels: the suite's own Python sources, compiled by Cython where that can be done.
+
+There is one source of the physics, the readable Python of the FMU folders. The modules that run
+every step (KERNEL_MODULES: the airframe's derivative and RK4 step, the Dryden filters, the ISA,
+the IMU chain, the actuator channels, the delay line) are compiled as they are by Cython into C
+extension modules; `float` annotations in them become C doubles, nothing else changes. Where the
+compiled module is not there, Python imports the .py beside it: the plain path is the same code.
+
+Same numbers on both paths: Cython keeps Python's order of operations and IEEE double arithmetic,
+the math functions are the same C library's, and the C compiler is told not to contract a*b + c
+into fused multiply-adds (-ffp-contract=off) nor to reassociate (no -ffast-math). The results are
+bit-identical (tests/test_kernels.py runs both paths side by side).
+
+Which path (`F16SIM_KERNELS`, read by build-fmus and by the in-process import):
+  auto      compiled where Cython and a C compiler are available, otherwise plain, saying why;
+  compiled  compiled, or an error naming what is missing;
+  plain     the Python sources as they are.
+
+Inside an FMU (fmus/build.py, `compile_fmu_package`) each extension module carries the FMU's
+digest-named package path (f16sim_airframe_<digest>.airframe.core), so no two FMUs or versions share
+a module; its file name carries this interpreter's ABI tag (core.cpython-311-x86_64-linux-gnu.so),
+so another Python version ignores it and imports the .py. The FMU's runtime requirements do not
+change: Cython is needed only to build. In-process (the orchestrator's monolithic mode, the tests)
+`use_in_process` compiles the same modules once per source version into a per-user cache and puts
+a finder in front of the package import, so `f16sim.fmus.airframe.core` is the compiled module.
+"""
+from __future__ import annotations
+
+import hashlib
+import importlib.abc
+import importlib.machinery
+import importlib.util
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import tempfile
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+FMUS_DIR = Path(__file__).resolve().parent
+ENVIRONMENT_VARIABLE = "F16SIM_KERNELS"
+AUTO, COMPILED, PLAIN = "auto", "compiled", "plain"
+CHOICES = (AUTO, COMPILED, PLAIN)
+
+# The modules compiled per FMU folder, paths relative to fmus/ (each FMU holds its folder and common/).
+KERNEL_MODULES: dict[str, tuple[str, ...]] = {
+    "actuators": ("actuators/core.py", "common/delay.py"),
+    "airframe": ("airframe/core.py", "airframe/aircraft.py"),
+    "environment": ("environment/core.py", "environment/turbulence.py", "environment/atmosphere.py"),
+    "sensors": ("sensors/core.py", "common/delay.py"),
+    "controller": (),
+}
+
+# Python semantics kept: language level 3, Python division (ZeroDivisionError, float results),
+# bounds and wrap-around checks as in Python; `binding` keeps functions introspectable and picklable.
+CYTHON_DIRECTIVES = ("language_level=3", "binding=True", "embedsignature=True")
+# -ffp-contract=off: no fused multiply-add (the plain path rounds a*b before adding c); -fwrapv and
+# -fno-strict-aliasing as CPython itself is built. -O1: as fast as -O2 on these modules (the time
+# saved is the interpreter's, not the arithmetic's) and compiles in 60 % of the time.
+C_FLAGS = ("-O1", "-fPIC", "-shared", "-ffp-contract=off", "-fwrapv", "-fno-strict-aliasing", "-DNDEBUG",
+           "-w")
+
+
+class KernelError(RuntimeError):
+    """Compiled kernels were asked for (F16SIM_KERNELS=compiled) and cannot be built here."""
+
+
+@dataclass(frozen=True)
+class Kernels:
+    """What a build or an import took: the compiled modules, or the plain sources and why."""
+
+    kind: str  # COMPILED or PLAIN
+    modules: tuple[str, ...] = ()  # dotted names of the compiled modules
+    reason: str = ""  # why plain
+
+    def describe(self) -> str:
+        if self.kind == COMPILED:
+            return f"compiled kernels (Cython {_cython_version()}: {len(self.modules)} modules)"
+        return f"plain Python kernels ({self.reason})" if self.reason else "plain Python kernels"
+
+
+def requested(choice: str | None = None) -> str:
+    """The path asked for: `choice`, else $F16SIM_KERNELS, else auto; KernelError if unknown."""
+    value = (choice or os.environ.get(ENVIRONMENT_VARIABLE) or AUTO).strip().lower()
+    if value not in CHOICES:
+        raise KernelError(f"{ENVIRONMENT_VARIABLE} = {value!r} is not a kernel choice; allowed: "
+                          f"{', '.join(CHOICES)}")
+    return value
+
+
+def _cython_version() -> str | None:
+    try:
+        from importlib.metadata import version
+        return version("Cython")
+    except Exception:  # not installed (PackageNotFoundError) or broken metadata
+        return None
+
+
+def _compiler() -> str | None:
+    from .export import _compiler as find_compiler  # the C compiler the export library uses
+    return find_compiler()
+
+
+def why_not_compiled() -> str:
+    """Empty if the kernels can be compiled here, else the reason."""
+    if _cython_version() is None or importlib.util.find_spec("Cython") is None:
+        return "Cython is not installed"
+    if _compiler() is None:
+        return "no C compiler (cc, gcc or clang) found"
+    if not (Path(sysconfig.get_paths()["include"]) / "Python.h").is_file():
+        return "the Python headers (Python.h) are not installed"
+    return ""
+
+
+def resolve(choice: str | None = None) -> tuple[str, str]:
+    """(COMPILED or PLAIN, reason for PLAIN) for the request `choice` (see `requested`)."""
+    wanted = requested(choice)
+    if wanted == PLAIN:
+        return PLAIN, f"{ENVIRONMENT_VARIABLE}=plain"
+    reason = why_not_compiled()
+    if reason and wanted == COMPILED:
+        raise KernelError(f"compiled kernels cannot be built here ({ENVIRONMENT_VARIABLE}=compiled): {reason}")
+    return (PLAIN, reason) if reason else (COMPILED, "")
+
+
+def build_key(choice: str | None = None) -> str:
+    """What of the kernel choice goes into an FMU's source digest: the path and the compiler set-up."""
+    kind, _ = resolve(choice)
+    if kind == PLAIN:
+        return PLAIN
+    return f"{COMPILED} cython={_cython_version()} cc={_compiler()} flags={' '.join(C_FLAGS)}"
+
+
+def _default_cache() -> Path:
+    """Compiled modules of this user, keyed by digest of everything that decides them (never stale)."""
+    return Path(tempfile.gettempdir()) / f"f16sim-kernels-{os.getuid()}"
+
+
+def _module_digest(module: str, source: bytes) -> str:
+    h = hashlib.sha256()
+    h.update(f"{module}\n{build_key(COMPILED)}\n{' '.join(CYTHON_DIRECTIVES)}\n{sys.version}\n".encode())
+    h.update(source)
+    return h.hexdigest()[:20]
+
+
+def compiled_module(module: str, source: Path, cache: Path | None = None) -> Path:
+    """The extension module `module` (dotted name) compiled from `source`, from the cache or built
+    into it now (concurrent builders race safely: the last atomic rename wins, all equal)."""
+    cache = Path(cache) if cache else _default_cache()
+    suffix = importlib.machinery.EXTENSION_SUFFIXES[0]
+    target = cache / _module_digest(module, source.read_bytes()) / (module.rpartition(".")[2] + suffix)
+    if target.is_file():
+        return target
+    cache.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=cache, prefix=".compile-") as tmp:
+        stage = Path(tmp)
+        c_file = stage / "module.c"
+        python_file = stage / source.name  # Cython names the source in tracebacks by its file name
+        shutil.copyfile(source, python_file)
+        commands = [
+            [sys.executable, "-m", "cython", "-3", "--module-name", module,
+             *(f"-X{d}" for d in CYTHON_DIRECTIVES), str(python_file), "-o", str(c_file)],
+            [_compiler() or "cc", *C_FLAGS, f"-I{sysconfig.get_paths()['include']}", str(c_file),
+             "-o", str(stage / target.name)],
+        ]
+        for command in commands:
+            done = subprocess.run(command, capture_output=True, text=True, cwd=stage)
+            if done.returncode != 0:
+                raise KernelError(f"compiling the kernel {module} failed:\n{' '.join(command)}\n"
+                                  f"{(done.stderr or done.stdout).strip()}")
+        target.parent.mkdir(exist_ok=True)
+        os.replace(stage / target.name, target)
+    return target
+
+
+def compiled_modules(sources: dict[str, Path]) -> dict[str, Path]:
+    """compiled_module for each dotted name -> source, two compilers at a time (this machine's cores)."""
+    with ThreadPoolExecutor(max_workers=min(2, os.cpu_count() or 1)) as pool:
+        futures = {name: pool.submit(compiled_module, name, source) for name, source in sources.items()}
+        return {name: future.result() for name, future in futures.items()}
+
+
+def compile_fmu_package(package_dir: Path, package: str, folder: str, choice: str | None = None) -> Kernels:
+    """Compile the kernels of FMU folder `folder` inside its staged package `package_dir` (named
+    `package`): each extension module lands beside its .py. Falls back to plain (unless compiled
+    was asked for) when that cannot be done, with the reason."""
+    kind, reason = resolve(choice)
+    if kind == PLAIN:
+        return Kernels(PLAIN, reason=reason)
+    sources = {f"{package}.{relative[:-3].replace('/', '.')}": package_dir / relative
+               for relative in KERNEL_MODULES.get(folder, ())}
+    try:
+        built = compiled_modules(sources)  # all or nothing: no half-compiled FMU
+    except KernelError as exc:
+        if requested(choice) == COMPILED:
+            raise
+        return Kernels(PLAIN, reason=str(exc).splitlines()[0])
+    for name, extension in built.items():
+        shutil.copyfile(extension, sources[name].with_name(extension.name))
+    return Kernels(COMPILED, tuple(sources))
+
+
+# -- in-process ---------------------------------------------------------------------------------------
+class _KernelFinder(importlib.abc.MetaPathFinder):
+    """Finds the compiled f16sim.fmus kernel modules in the cache, before the package's .py files."""
+
+    def __init__(self, modules: dict[str, Path]):
+        self.modules = modules
+
+    def find_spec(self, fullname, path=None, target=None):
+        location = self.modules.get(fullname)
+        if location is None:
+            return None
+        loader = importlib.machinery.ExtensionFileLoader(fullname, str(location))
+        return importlib.util.spec_from_file_location(fullname, location, loader=loader)
+
+
+_IN_PROCESS: Kernels | None = None
+
+
+def use_in_process(choice: str | None = None) -> Kernels:
+    """Make `import f16sim.fmus.<folder>.<module>` load the compiled kernels in this process (compiled
+    on first use, then taken from the per-user cache); the plain sources where that cannot be done.
+    Must run before the kernel modules are imported (f16sim.fmus does it on import); idempotent."""
+    global _IN_PROCESS
+    if _IN_PROCESS is not None:
+        return _IN_PROCESS
+    kind, reason = resolve(choice)
+    if kind == PLAIN:
+        _IN_PROCESS = Kernels(PLAIN, reason=reason)
+        return _IN_PROCESS
+    parent = __name__.rpartition(".")[0]  # f16sim.fmus
+    relatives = sorted({r for modules in KERNEL_MODULES.values() for r in modules})
+    try:
+        modules = compiled_modules({f"{parent}.{r[:-3].replace('/', '.')}": FMUS_DIR / r for r in relatives})
+    except KernelError as exc:
+        if requested(choice) == COMPILED:
+            raise
+        _IN_PROCESS = Kernels(PLAIN, reason=str(exc).splitlines()[0])
+        return _IN_PROCESS
+    already = [m for m in modules if m in sys.modules]
+    if already:  # imported as plain Python before the finder could act: mixing would be confusing
+        _IN_PROCESS = Kernels(PLAIN, reason=f"{already[0]} was imported before the kernels were set up")
+        return _IN_PROCESS
+    sys.meta_path.insert(0, _KernelFinder(modules))
+    _IN_PROCESS = Kernels(COMPILED, tuple(modules))
+    return _IN_PROCESS
+
+
+def use_plain_in_process(reason: str) -> Kernels:
+    """The plain sources in this process, for `reason` (f16sim.fmus on a bad F16SIM_KERNELS)."""
+    global _IN_PROCESS
+    _IN_PROCESS = Kernels(PLAIN, reason=reason)
+    return _IN_PROCESS
+
+
+def in_process() -> Kernels:
+    """The kernels this process uses (set up by importing f16sim.fmus)."""
+    return _IN_PROCESS or use_in_process()
