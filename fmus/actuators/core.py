@@ -174,7 +174,9 @@ class ActuatorChannel:
         if not math.isfinite(command):
             self._check_command(command)
         p = self.params
-        u = min(max(command, p.position_min), p.position_max)
+        low: float = p.position_min
+        high: float = p.position_max
+        u = min(max(command, low), high)
         if h != self._plan[0]:
             n_sub = max(1, math.ceil(h / self.max_internal_step - 1e-9))
             self._plan = (h, n_sub, h / n_sub, self._discrete_map(h / n_sub))
@@ -211,19 +213,25 @@ class ActuatorChannel:
         return ad
 
     def _substep(self, u: float, dt: float, ad) -> None:
-        """One internal step of dt with the held (delayed) input u; ad = Ad(dt)."""
+        """One internal step of dt with the held (delayed) input u; ad = Ad(dt).
+
+        The `float` declarations make the locals C doubles where the module is compiled
+        (fmus/kernels.py); in plain Python they are annotations only."""
+        z: float; x: float; v: float; a_zz: float; a_xz: float; a_xx: float; a_xv: float  # noqa: E702
+        a_vz: float; a_vx: float; a_vv: float; gain: float; limit: float; low: float  # noqa: E702
+        high: float; c_z: float; c_x: float; c_v: float; c_u: float  # noqa: E702
         p = self.params
         z, x, v = self._x
         (a_zz, _, _), (a_xz, a_xx, a_xv), (a_vz, a_vx, a_vv) = ad
         # Advance the deviation from the equilibrium of the held input (z = u, x = K u, x' = 0):
         # the same map as Ad s + Bd u, since Bd u = (I - Ad) s_eq, but a channel at rest stays
         # exactly at rest instead of drifting by rounding.
-        x_eq = p.gain * u
+        gain, limit, low, high = p.gain, p.rate_limit, p.position_min, p.position_max
+        x_eq = gain * u
         dz, dx = z - u, x - x_eq
         z_new = u + a_zz * dz
         x_new = x_eq + a_xz * dz + a_xx * dx + a_xv * v
         v_new = a_vz * dz + a_vx * dx + a_vv * v
-        limit = p.rate_limit
         if abs(v) >= limit:
             # On the rate limit: stay there while the dynamics push further into it.
             c_z, c_x, c_v, c_u = self._acceleration
@@ -235,10 +243,10 @@ class ActuatorChannel:
             v_new = math.copysign(limit, v_new)
             x_new = x + min(max(x_new - x, -limit * dt), limit * dt)
         # Position stops: the position integrator saturates; reaching a stop ends the motion.
-        if x_new >= p.position_max:
-            x_new, v_new = p.position_max, 0.0
-        elif x_new <= p.position_min:
-            x_new, v_new = p.position_min, 0.0
+        if x_new >= high:
+            x_new, v_new = high, 0.0
+        elif x_new <= low:
+            x_new, v_new = low, 0.0
         self._x = (z_new, x_new, v_new)
 
 

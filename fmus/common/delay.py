@@ -29,6 +29,7 @@ class DelayLine:
 
     def push(self, value: float) -> float:
         """Store the newest sample and return the delayed one."""
+        oldest: float; newer: float; fraction: float  # noqa: E702  C doubles where compiled (fmus/kernels.py)
         buffer, n = self._buffer, len(self._buffer)
         # Oldest sample (u[k - whole - 1]) is overwritten by the newest u[k] after reading.
         oldest = buffer[self._head]
@@ -36,6 +37,7 @@ class DelayLine:
         self._head = (self._head + 1) % n
         # After the write, u[k - whole] is at the new head (or is `value` itself when whole == 0).
         newer = buffer[self._head] if self._whole > 0 else value
-        if self._fraction == 0.0:
+        fraction = self._fraction
+        if fraction == 0.0:
             return newer
-        return newer + self._fraction * (oldest - newer)
+        return newer + fraction * (oldest - newer)

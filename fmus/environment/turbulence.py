@@ -308,20 +308,32 @@ def _advance(x, n_old, n_new, c: _Coefficients) -> tuple:
     """One trapezoidal step of the eight lags; x = STATE_NAMES values, n_old / n_new = the unit
     normal samples n of the four noises (NOISE_NAMES; eta = sqrt(pi/h) n) at the start and the end
     of the step. Stages in cascade use their input's old and new values: the trapezoidal rule on
-    the lower-triangular system, solved by forward substitution."""
+    the lower-triangular system, solved by forward substitution.
+
+    The `float` declarations make every local a C double where the module is compiled
+    (fmus/kernels.py); in plain Python they are annotations only."""
+    x_u: float; x_v1: float; x_v2: float; x_w1: float; x_w2: float; x_p: float; x_q: float  # noqa: E702
+    x_r: float; a_u: float; g_u: float; a_v: float; k_v: float; g_v: float; a_w: float  # noqa: E702
+    k_w: float; g_w: float; a_p: float; k_p: float; g_p: float; a_r: float; k_r: float  # noqa: E702
+    o_u: float; o_v: float; o_w: float; o_p: float; n_u: float; n_v: float; n_w: float  # noqa: E702
+    n_p: float  # noqa: E702
     x_u, x_v1, x_v2, x_w1, x_w2, x_p, x_q, x_r = x
-    v_old = SQRT3 * x_v1 + (1.0 - SQRT3) * x_v2
-    w_old = SQRT3 * x_w1 + (1.0 - SQRT3) * x_w2
-    x_u = c.a_u * x_u + c.g_u * (n_old[0] + n_new[0])
-    v1 = c.a_v * x_v1 + c.g_v * (n_old[1] + n_new[1])
-    x_v2 = c.a_v * x_v2 + c.k_v * (x_v1 + v1)
-    w1 = c.a_w * x_w1 + c.g_w * (n_old[2] + n_new[2])
-    x_w2 = c.a_w * x_w2 + c.k_w * (x_w1 + w1)
-    x_p = c.a_p * x_p + c.g_p * (n_old[3] + n_new[3])
-    v_new = SQRT3 * v1 + (1.0 - SQRT3) * x_v2
-    w_new = SQRT3 * w1 + (1.0 - SQRT3) * x_w2
-    x_q = c.a_p * x_q + c.k_p * (w_old + w_new)
-    x_r = c.a_r * x_r + c.k_r * (v_old + v_new)
+    a_u, g_u, a_v, k_v, g_v, a_w, k_w, g_w, a_p, k_p, g_p, a_r, k_r = c
+    o_u, o_v, o_w, o_p = n_old
+    n_u, n_v, n_w, n_p = n_new
+    sqrt3: float = SQRT3
+    v_old = sqrt3 * x_v1 + (1.0 - sqrt3) * x_v2
+    w_old = sqrt3 * x_w1 + (1.0 - sqrt3) * x_w2
+    x_u = a_u * x_u + g_u * (o_u + n_u)
+    v1 = a_v * x_v1 + g_v * (o_v + n_v)
+    x_v2 = a_v * x_v2 + k_v * (x_v1 + v1)
+    w1 = a_w * x_w1 + g_w * (o_w + n_w)
+    x_w2 = a_w * x_w2 + k_w * (x_w1 + w1)
+    x_p = a_p * x_p + g_p * (o_p + n_p)
+    v_new = sqrt3 * v1 + (1.0 - sqrt3) * x_v2
+    w_new = sqrt3 * w1 + (1.0 - sqrt3) * x_w2
+    x_q = a_p * x_q + k_p * (w_old + w_new)
+    x_r = a_r * x_r + k_r * (v_old + v_new)
     return (x_u, v1, x_v2, w1, x_w2, x_p, x_q, x_r)
 
 

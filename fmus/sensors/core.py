@@ -265,6 +265,9 @@ class SensorAxis:
             self._check_input(true_input)
         if h != self._h:  # the first step, a jittered step or a wrong one
             self._check_step(h)
+        # C doubles where the module is compiled (fmus/kernels.py); annotations only in plain Python.
+        a00: float; a01: float; a10: float; a11: float; b0: float; b1: float  # noqa: E702
+        c0: float; c1: float; x0: float; x1: float; z: float; bias: float; noise: float  # noqa: E702
         u = true_input
         # Dynamic filter (eqs 87, 89), exact ZOH: x[k+1] = Ad x[k] + Bd u_k, z = C x[k+1] + D u_k.
         # Written out for the document's two filters; any other proper H(s) takes the general form.
@@ -292,8 +295,8 @@ class SensorAxis:
             try:
                 bias, noise = next(self._draws)
             except StopIteration:  # block used up: draw the next one
-                bias, noise = self._errors.next_block()
-                self._draws = zip(bias.tolist(), noise.tolist())
+                biases, noises = self._errors.next_block()
+                self._draws = zip(biases.tolist(), noises.tolist())
                 bias, noise = next(self._draws)
             self._sample = self.scale_factor * z + bias + noise
             self._sample_bias = bias

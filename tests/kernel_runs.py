@@ -1,0 +1,100 @@
+"""Runs every compiled kernel through its physics once; prints the numbers (exactly, as float hex).
+
+    F16SIM_KERNELS=plain python tests/kernel_runs.py        (or compiled)
+
+tests/test_kernels.py runs this script on both paths, each in its own interpreter (the path is
+chosen at import), and compares the outputs bit for bit. The inputs reach every branch the
+kernels have: turbulence, wind and all six controls on the airframe (the document's data set and
+NASA's); altitude and airspeed changes and several noise blocks in the environment; sample-and-hold
+and noise blocks crossed every few steps in the IMU; rate limits, position stops and both delay
+models in the actuators.
+"""
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+H = 1e-3
+STEPS = 1500
+
+
+def airframe() -> list[float]:
+    from f16sim.fmus.airframe.core import DEFAULT_INPUTS, INPUT_NAMES, AirframeModel, document_scenario_commands
+    from f16sim.fmus.airframe.nasa_f16 import nasa_f16_aircraft
+
+    commands = document_scenario_commands(1.225)
+    base = [commands.get(n, d) for n, d in zip(INPUT_NAMES, DEFAULT_INPUTS)]
+    values = []
+    for model, steps in ((AirframeModel(inputs=base), STEPS), (AirframeModel(nasa_f16_aircraft(), inputs=base), 300)):
+        for k in range(steps):
+            t = k * H
+            inputs = list(base)
+            for i, name in enumerate(INPUT_NAMES[:15]):  # controls, turbulence, gusts, wind
+                inputs[i] += 0.02 * math.sin((i + 1) * 3.0 * t)
+            inputs[INPUT_NAMES.index("throttle")] = 0.5 + 0.3 * math.sin(2.0 * t)
+            model.step(inputs, H if k % 7 else 2.5 * H)  # sub-stepped steps too
+            values += model.output_values()
+    return values
+
+
+def environment() -> list[float]:
+    from f16sim.fmus.environment.core import EnvironmentModel, EnvironmentParameters
+    from f16sim.fmus.environment.turbulence import MODERATE, TurbulenceParameters
+
+    values = []
+    for low in (False, True):  # medium/high and low-altitude scales
+        model = EnvironmentModel(EnvironmentParameters(
+            wind_speed=5.0, wind_direction=0.3,
+            turbulence=TurbulenceParameters(turbulence_intensity=MODERATE, seed=3)))
+        altitude = 100.0 if low else 5000.0
+        model.reset(altitude, 200.0, H)
+        for k in range(STEPS):  # crosses the 1024-row noise block
+            model.step(altitude + 0.5 * k, 200.0 + 10.0 * math.sin(k * H), H)
+            values += model.outputs.values()
+    return values
+
+
+def sensors() -> list[float]:
+    from f16sim.fmus.sensors.core import InertialMeasurementUnit
+
+    values = []
+    for period, block in ((0.0, 64), (0.004, 5)):
+        imu = InertialMeasurementUnit(seed=7, initial_specific_force=(0.0, 0.0, -9.81),
+                                      sample_period=period, block_size=block)
+        for k in range(STEPS):
+            t = k * H
+            imu.step((0.3 * math.sin(3 * t), -0.2, -9.81 + math.cos(7 * t)),
+                     (0.1 * math.sin(2 * t), 0.02, -0.05 * t), H)
+            values += imu.measured + imu.bias_truth
+    return values
+
+
+def actuators() -> list[float]:
+    from f16sim.fmus.actuators.core import PADE, TRANSPORT, ActuatorSystem
+
+    values = []
+    for model in (PADE, TRANSPORT):
+        system = ActuatorSystem(delay_model=model)
+        system.reset_to_commands([0.0, 0.0, 0.0, 0.0, 0.0, 50e3])
+        for k in range(STEPS):
+            square = 1.0 if (k // 200) % 2 else -1.0  # steps beyond the stops, at the rate limit
+            system.step([0.6 * square, 0.1 * math.sin(0.01 * k), -0.2 * square, 0.3 * square,
+                         0.05, 80e3 + 60e3 * square], H)
+            values += system.positions + system.rates
+    return values
+
+
+def main() -> None:
+    from f16sim.fmus import kernels
+
+    runs = {"airframe": airframe, "environment": environment, "sensors": sensors, "actuators": actuators}
+    report = {name: [float(v).hex() for v in run()] for name, run in runs.items()}
+    report["kernels"] = kernels.in_process().kind
+    names = {f"f16sim.fmus.{r[:-3].replace('/', '.')}" for rs in kernels.KERNEL_MODULES.values() for r in rs}
+    report["files"] = {name: sys.modules[name].__file__ for name in sorted(names)}  # all imported above
+    json.dump(report, sys.stdout)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,123 @@
+"""Compiled and plain physics kernels (fmus/kernels.py): the same numbers, and the right path taken.
+
+The compiled path is Cython's build of the same Python sources; both must give bit-identical
+results (no tolerance: the module docstring says why they can, so any difference is a bug). The
+suite's other tests run on whichever path F16SIM_KERNELS selects (CI runs them on both).
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+from f16sim.fmus import build, kernels
+from f16sim.orchestrator.fmu_instance import FmuInstance
+from fmu_harness import built_fmu
+
+RUNS = Path(__file__).with_name("kernel_runs.py")
+WHY_NOT = kernels.why_not_compiled()
+ASKED = os.environ.get(kernels.ENVIRONMENT_VARIABLE, "auto").strip().lower()
+needs_compiler = pytest.mark.skipif(bool(WHY_NOT) and ASKED != kernels.COMPILED,
+                                    reason=f"compiled kernels cannot be built here: {WHY_NOT}")
+
+
+def kernel_run(path: str) -> dict:
+    env = dict(os.environ, **{kernels.ENVIRONMENT_VARIABLE: path})
+    done = subprocess.run([sys.executable, str(RUNS)], capture_output=True, text=True, env=env, timeout=600)
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout)
+
+
+@needs_compiler
+def test_compiled_kernels_give_bit_identical_numbers():
+    plain, compiled = kernel_run(kernels.PLAIN), kernel_run(kernels.COMPILED)
+    assert plain["kernels"] == kernels.PLAIN and compiled["kernels"] == kernels.COMPILED
+    # The run really used the extension modules on one path and the .py files on the other.
+    assert all(f.endswith(".py") for f in plain["files"].values())
+    assert all(f.endswith(".so") for f in compiled["files"].values()), compiled["files"]
+    assert set(compiled["files"]) == {f"f16sim.fmus.{r[:-3].replace('/', '.')}"
+                                      for rs in kernels.KERNEL_MODULES.values() for r in rs}
+    for physics in ("airframe", "environment", "sensors", "actuators"):
+        assert len(plain[physics]) > 30000
+        assert compiled[physics] == plain[physics], physics
+
+
+def test_this_process_uses_the_path_asked_for():
+    """CI's run with F16SIM_KERNELS=compiled fails here if the compiled path was silently not taken."""
+    used = kernels.in_process()
+    if ASKED == kernels.COMPILED:
+        assert used.kind == kernels.COMPILED, used.describe()
+    elif ASKED == kernels.PLAIN:
+        assert used.kind == kernels.PLAIN
+    from f16sim.fmus.airframe import core
+    assert core.__file__.endswith(".so" if used.kind == kernels.COMPILED else ".py")
+
+
+def test_unknown_choice_is_refused_by_name(monkeypatch, capsys):
+    monkeypatch.setenv(kernels.ENVIRONMENT_VARIABLE, "fast")
+    with pytest.raises(kernels.KernelError, match="F16SIM_KERNELS = 'fast' .*allowed: auto, compiled, plain"):
+        kernels.resolve()
+    assert build.main(["Actuators", "--out", "/nonexistent/never-written"]) == 2
+    assert "F16SIM_KERNELS = 'fast'" in capsys.readouterr().err
+
+
+def test_without_cython_auto_is_plain_with_the_reason_and_compiled_is_an_error(monkeypatch):
+    monkeypatch.setattr(kernels, "_cython_version", lambda: None)
+    assert kernels.resolve("auto") == (kernels.PLAIN, "Cython is not installed")
+    with pytest.raises(kernels.KernelError, match="Cython is not installed"):
+        kernels.resolve("compiled")
+    monkeypatch.setattr(kernels, "_cython_version", lambda: "3")
+    monkeypatch.setattr(kernels, "_compiler", lambda: None)
+    assert kernels.resolve("auto") == (kernels.PLAIN, "no C compiler (cc, gcc or clang) found")
+
+
+@needs_compiler
+def test_a_failing_compilation_falls_back_to_plain_in_auto(tmp_path):
+    package = tmp_path / "f16sim_actuators_0123456789abcdef"
+    (package / "actuators").mkdir(parents=True)
+    (package / "common").mkdir()
+    (package / "actuators" / "core.py").write_text("def broken(:\n")
+    (package / "common" / "delay.py").write_text("X = 1\n")
+    result = kernels.compile_fmu_package(package, package.name, "actuators", "auto")
+    assert result.kind == kernels.PLAIN and "compiling the kernel" in result.reason
+    assert not list(package.rglob("*.so"))  # all or nothing
+    with pytest.raises(kernels.KernelError, match=r"f16sim_actuators_0123456789abcdef\.actuators\.core"):
+        kernels.compile_fmu_package(package, package.name, "actuators", "compiled")
+
+
+def fmu_positions(fmu: Path, steps: int = 300) -> list[float]:
+    outputs = ["aileron", "aileron_rate", "elevator", "thrust", "thrust_rate"]
+    with FmuInstance(fmu) as instance:
+        instance.initialize()
+        refs = instance.value_references("aileron_cmd", "thrust_cmd", *outputs)
+        record = []
+        for k in range(steps):
+            instance.slave.setReal(refs[:2], [0.5 if k > 10 else 0.0, 9e4 if k > 50 else 1.0])
+            instance.slave.doStep(k * 1e-3, 1e-3)
+            record += instance.slave.getReal(refs[2:])
+    return record
+
+
+@needs_compiler
+def test_fmu_carries_digest_named_extension_modules_and_matches_the_plain_fmu(tmp_path, monkeypatch):
+    compiled = built_fmu("Actuators")  # the session's FMU, built on the path asked for
+    info = json.loads(zipfile.ZipFile(compiled).read(f"resources/{build.BUILD_INFO}"))
+    if ASKED == kernels.PLAIN:
+        pytest.skip("F16SIM_KERNELS=plain: the session's FMUs are plain")
+    names = zipfile.ZipFile(compiled).namelist()
+    package = info["package"]
+    suffix = kernels.importlib.machinery.EXTENSION_SUFFIXES[0]
+    for relative in kernels.KERNEL_MODULES["actuators"]:
+        assert f"resources/{package}/{relative[:-3]}{suffix}" in names  # beside its .py
+        assert f"resources/{package}/{relative}" in names
+    assert info["kernels"].startswith("compiled kernels")
+    monkeypatch.setenv(kernels.ENVIRONMENT_VARIABLE, kernels.PLAIN)
+    plain = build.build_fmu("Actuators", tmp_path)
+    assert plain.digest != info["source_digest"]  # a plain FMU is never taken for a compiled one
+    assert plain.kernels == "plain Python kernels (F16SIM_KERNELS=plain)"
+    assert not [n for n in zipfile.ZipFile(plain.path).namelist() if n.endswith(suffix)]
+    assert fmu_positions(compiled) == fmu_positions(plain.path)
