@@ -1,11 +1,16 @@
-"""Speed of the full four-FMU co-simulation vs the same models in-process (the FMI overhead).
+"""Speed of the full four-FMU co-simulation vs the same models in-process, and vs JSBSim's F-16.
 
     python benchmarks/bench_cosim.py [--runs 5] [--duration 50] [--profile] [--scenario NAME]
+    F16SIM_KERNELS=plain python benchmarks/bench_cosim.py     (the plain-Python physics; see fmus/kernels.py)
 
 The document scenario with moderate turbulence and the sensors on, at 1 ms (or any scenario by
-name or path, as it is, e.g. nasa-f16-elevator-doublet-turbulence). FMI and monolithic
-runs alternate so that machine noise hits both alike; medians are reported, and the FMI/monolithic
-ratio is the median of the per-pair ratios. --profile adds where the time goes per FMU.
+name or path, as it is, e.g. nasa-f16-elevator-doublet-turbulence). FMI, monolithic and JSBSim
+runs alternate so that machine noise hits all alike; medians are reported, and each ratio is the
+median of the per-turn ratios. --profile adds where the time goes per FMU.
+
+JSBSim (pip install 'f16sim[bench]', skipped with a message when missing): its bundled C++ `f16`
+model, trimmed at 10 000 ft and 200 m/s, the same duration at dt = 1 ms, MIL-SPEC Dryden
+turbulence on (moderate); only the stepping loop is timed, as only the run is timed here.
 """
 from __future__ import annotations
 
@@ -16,6 +21,7 @@ import statistics
 import tempfile
 import time
 
+from f16sim.fmus import kernels
 from f16sim.fmus.build import build_fmu
 from f16sim.orchestrator import master, scenario
 
@@ -63,6 +69,40 @@ def profile(sc, paths, mode) -> dict[tuple[str, str], float]:
     return {k: v / result.steps for k, v in totals.items()}
 
 
+def jsbsim_flight(duration: float, step: float):
+    """A function timing one JSBSim F-16 run of `duration` s at `step` s (wall seconds), or None
+    with the reason when jsbsim is not installed."""
+    try:
+        import jsbsim
+    except ImportError:
+        return None
+
+    jsbsim.FGJSBBase().debug_lvl = 0  # no start-up banner
+
+    def run() -> float:
+        fdm = jsbsim.FGFDMExec(None)
+        fdm.set_debug_level(0)
+        fdm.load_model("f16")
+        fdm.set_dt(step)
+        for name, value in {"ic/h-sl-ft": 10000.0, "ic/vt-fps": 200.0 / 0.3048, "ic/alpha-rad": 0.05,
+                            "ic/theta-rad": 0.05}.items():
+            fdm[name] = value
+        fdm.run_ic()
+        fdm["propulsion/set-running"] = -1
+        fdm["fcs/throttle-cmd-norm"] = 0.6
+        fdm["simulation/do_simple_trim"] = 1  # raises if the trim fails
+        fdm["atmosphere/turb-type"] = 3  # MIL-SPEC Dryden
+        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_fps"] = 30.0 * 1852.0 / 3600.0 / 0.3048
+        fdm["atmosphere/turbulence/milspec/severity"] = 4  # probability of exceedance 1e-3: moderate
+        steps = round(duration / step)
+        start = time.perf_counter()
+        for _ in range(steps):
+            fdm.run()
+        return time.perf_counter() - start
+
+    return run
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5)
@@ -76,10 +116,17 @@ def main() -> None:
     else:
         sc = document_with_turbulence(args.duration)
     build_dir = tempfile.mkdtemp(prefix="bench_cosim_")
-    paths = {m: build_fmu(m, build_dir).path for m in sc.system.components.values()}
-    walls = {"fmi": [], "monolithic": []}
+    builds = [build_fmu(m, build_dir) for m in sorted(set(sc.system.components.values()))]
+    paths = {b.name: b.path for b in builds}
+    compiled = [b.name for b in builds if b.kernels.startswith("compiled")]
+    kernel_paths = f"compiled in {len(compiled)} of {len(builds)} ({', '.join(compiled) or 'none'})"
+    jsbsim_run = jsbsim_flight(args.duration, sc.step)
+    walls = {"fmi": [], "monolithic": [], **({"JSBSim": []} if jsbsim_run else {})}
     for _ in range(args.runs):
         for mode in walls:
+            if mode == "JSBSim":
+                walls[mode].append(jsbsim_run())
+                continue
             result = fly(sc, paths, mode)
             assert result.stop_reason == "completed", result.stop_reason
             walls[mode].append(result.wall_time)
@@ -87,12 +134,20 @@ def main() -> None:
     print(f"machine: {platform.machine()} {os.cpu_count()} cores, Python {platform.python_version()}; "
           f"{args.duration:g} s at {sc.step * 1e3:g} ms, "
           + (f"scenario {sc.name}" if args.scenario else "moderate turbulence, sensors on"))
+    print(f"kernels: FMUs {kernel_paths}; in-process {kernels.in_process().describe()}")
     for mode, times in walls.items():
         wall = statistics.median(times)
         print(f"{mode:>11}: {wall:6.2f} s wall  {wall / steps * 1e6:6.1f} us/step  real-time factor "
               f"{args.duration / wall:5.1f}  (median of {args.runs}; min {min(times):.2f} s)")
-    ratios = [f / m for f, m in zip(walls["fmi"], walls["monolithic"])]
-    print(f"FMI overhead (fmi / monolithic, paired runs): median {statistics.median(ratios):.2f}")
+
+    def paired(a: str, b: str) -> float:
+        return statistics.median(x / y for x, y in zip(walls[a], walls[b]))
+    print(f"FMI overhead (fmi / monolithic, paired runs): median {paired('fmi', 'monolithic'):.2f}")
+    if jsbsim_run:
+        print(f"time / JSBSim's (paired runs): fmi {paired('fmi', 'JSBSim'):.1f}x, "
+              f"monolithic {paired('monolithic', 'JSBSim'):.1f}x")
+    else:
+        print("JSBSim: not installed, its side-by-side run is skipped (pip install 'f16sim[bench]')")
     if args.profile:
         for mode in walls:
             per_step = profile(sc, paths, mode)
