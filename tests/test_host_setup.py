@@ -132,7 +132,7 @@ def test_without_a_compiler_the_build_falls_back_says_so_and_the_fmus_fly(tmp_pa
     the master then flies the FMUs through fmpy as usual."""
     bare_path = tmp_path / "bin"
     bare_path.mkdir()
-    env = {k: v for k, v in os.environ.items() if k not in ("CC", "F16SIM_EXPORT_LIBRARY")}
+    env = {k: v for k, v in os.environ.items() if k not in ("CC", "F16SIM_EXPORT_LIBRARY", "F16SIM_KERNELS")}
     env["PATH"] = str(bare_path)
     env["TMPDIR"] = str(tmp_path)  # no compiled library cached from an earlier build either
     done = subprocess.run([sys.executable, "-m", "f16sim.fmus.build", "--out", str(tmp_path / "fmus")],
@@ -141,6 +141,8 @@ def test_without_a_compiler_the_build_falls_back_says_so_and_the_fmus_fly(tmp_pa
     lines = done.stdout.splitlines()
     assert len(lines) == len(FMU_FOLDERS)
     assert all("pythonfmu 0.7.0 export library" in line and "no C compiler" in line for line in lines), done.stdout
+    # The physics kernels too (fmus/kernels.py): plain Python, and why.
+    assert all("plain Python kernels (no C compiler" in line for line in lines), done.stdout
 
     from f16sim.orchestrator.master import simulate
     from f16sim.orchestrator.scenario import load
