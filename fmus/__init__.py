@@ -6,7 +6,8 @@ Each FMU folder holds
 - ``fmu.py``: the pythonfmu facade that declares the FMI variables and calls the core;
 - ``README.md``: the model's description (equations, parameters, deviations from the source).
 
-``build.py`` turns a folder into an ``.fmu`` (see its docstring for how module names are kept unique).
+``build.py`` turns a folder into an ``.fmu`` (see its docstring for how module names are kept unique);
+``kernels.py`` compiles the physics modules with Cython, from the same sources (docs/kernels.md).
 """
 
 # The compiled physics kernels where they can be built (fmus/kernels.py; F16SIM_KERNELS=plain: none).

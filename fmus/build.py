@@ -15,6 +15,10 @@ prebuilt one where that cannot be compiled (fmus/export: which, and why). The en
 resources/slavemodule.txt is generated: it imports the facade (ENTRY_MODULE) and, for pythonfmu's
 library, also works around a reference-counting bug of its loader (PYTHONFMU_ENTRY_MODULE).
 
+The physics kernels are compiled into the staged package by fmus/kernels.py (Cython, the same
+sources; F16SIM_KERNELS=auto|compiled|plain): each extension module lands beside its .py under the
+digest-named package; the choice is part of the digest and is printed and recorded like the library.
+
 A build is skipped only when the FMU already in the output folder records the same digest (in
 resources/f16sim_build.json), so no run can use a stale FMU.
 
@@ -105,7 +109,8 @@ def source_files(folder: str, source_root: Path = FMUS_DIR) -> list[Path]:
     for sub in (COMMON, folder):
         root = source_root / sub
         files += [f for f in sorted(root.rglob("*")) if f.is_file() and "__pycache__" not in f.parts
-                  and f.suffix in (".py", ".md", ".dml")]  # .dml: DaveML data (airframe/data)
+                  and f.suffix in (".py", ".md", ".dml", ".pxd")]  # .dml: DaveML data (airframe/data);
+    # .pxd: Cython declarations of a compiled kernel (fmus/kernels.py)
     return files
 
 

@@ -139,27 +139,49 @@ def _default_cache() -> Path:
     return Path(tempfile.gettempdir()) / f"f16sim-kernels-{os.getuid()}"
 
 
-def _module_digest(module: str, source: bytes) -> str:
+def declarations(source: Path) -> Path:
+    """The module's Cython declarations (`core.pxd` beside `core.py`: C types of a class's fields),
+    read by the compiled build only; it may not exist."""
+    return source.with_suffix(".pxd")
+
+
+def _module_digest(module: str, source: Path) -> str:
     h = hashlib.sha256()
     h.update(f"{module}\n{build_key(COMPILED)}\n{' '.join(CYTHON_DIRECTIVES)}\n{sys.version}\n".encode())
-    h.update(source)
+    h.update(Path(__file__).read_bytes())  # the recipe (compile_module) itself
+    h.update(source.read_bytes() + b"\0")
+    if declarations(source).is_file():
+        h.update(declarations(source).read_bytes())
     return h.hexdigest()[:20]
+
+
+def _cached_path(module: str, source: Path, cache: Path | None = None) -> Path:
+    cache = Path(cache) if cache else _default_cache()
+    suffix = importlib.machinery.EXTENSION_SUFFIXES[0]
+    return cache / _module_digest(module, source) / (module.rpartition(".")[2] + suffix)
 
 
 def compiled_module(module: str, source: Path, cache: Path | None = None) -> Path:
     """The extension module `module` (dotted name) compiled from `source`, from the cache or built
     into it now (concurrent builders race safely: the last atomic rename wins, all equal)."""
     cache = Path(cache) if cache else _default_cache()
-    suffix = importlib.machinery.EXTENSION_SUFFIXES[0]
-    target = cache / _module_digest(module, source.read_bytes()) / (module.rpartition(".")[2] + suffix)
+    target = _cached_path(module, source, cache)
     if target.is_file():
         return target
     cache.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=cache, prefix=".compile-") as tmp:
         stage = Path(tmp)
         c_file = stage / "module.c"
-        python_file = stage / source.name  # Cython names the source in tracebacks by its file name
+        # The source at its package path (a/b/c.py for a.b.c): Cython looks for the declarations
+        # of a package module there, and names the file so in tracebacks.
+        python_file = stage.joinpath(*module.split(".")).with_suffix(".py")
+        python_file.parent.mkdir(parents=True)
+        for package in python_file.relative_to(stage).parents:
+            if package != Path("."):
+                (stage / package / "__init__.py").touch()
         shutil.copyfile(source, python_file)
+        if declarations(source).is_file():
+            shutil.copyfile(declarations(source), declarations(python_file))
         commands = [
             [sys.executable, "-m", "cython", "-3", "--module-name", module,
              *(f"-X{d}" for d in CYTHON_DIRECTIVES), str(python_file), "-o", str(c_file)],
@@ -234,8 +256,13 @@ def use_in_process(choice: str | None = None) -> Kernels:
         return _IN_PROCESS
     parent = __name__.rpartition(".")[0]  # f16sim.fmus
     relatives = sorted({r for modules in KERNEL_MODULES.values() for r in modules})
+    sources = {f"{parent}.{r[:-3].replace('/', '.')}": FMUS_DIR / r for r in relatives}
+    missing = [name for name, source in sources.items() if not _cached_path(name, source).is_file()]
+    if missing:  # a pause of half a minute on a 2-core machine deserves a word
+        print(f"f16sim: compiling {len(missing)} physics kernel modules (once per source version; "
+              f"{ENVIRONMENT_VARIABLE}=plain skips this)", file=sys.stderr)
     try:
-        modules = compiled_modules({f"{parent}.{r[:-3].replace('/', '.')}": FMUS_DIR / r for r in relatives})
+        modules = compiled_modules(sources)
     except KernelError as exc:
         if requested(choice) == COMPILED:
             raise
