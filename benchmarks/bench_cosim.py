@@ -149,7 +149,7 @@ def main() -> None:
     else:
         print("JSBSim: not installed, its side-by-side run is skipped (pip install 'f16sim[bench]')")
     if args.profile:
-        for mode in walls:
+        for mode in ("fmi", "monolithic"):
             per_step = profile(sc, paths, mode)
             print(f"\nwhere the time goes, {mode} (us per step):")
             for (component, call), seconds in sorted(per_step.items(), key=lambda kv: -kv[1]):

@@ -51,7 +51,7 @@ KERNEL_MODULES: dict[str, tuple[str, ...]] = {
     "airframe": ("airframe/core.py", "airframe/aircraft.py"),
     "environment": ("environment/core.py", "environment/turbulence.py", "environment/atmosphere.py"),
     "sensors": ("sensors/core.py", "common/delay.py"),
-    "controller": (),
+    "controller": (),  # a few gains and sums per step: not worth a compiler
 }
 
 # Python semantics kept: language level 3, Python division (ZeroDivisionError, float results),
@@ -212,6 +212,8 @@ def compile_fmu_package(package_dir: Path, package: str, folder: str, choice: st
     kind, reason = resolve(choice)
     if kind == PLAIN:
         return Kernels(PLAIN, reason=reason)
+    if not KERNEL_MODULES.get(folder):
+        return Kernels(PLAIN, reason="it has no compiled kernel modules")
     sources = {f"{package}.{relative[:-3].replace('/', '.')}": package_dir / relative
                for relative in KERNEL_MODULES.get(folder, ())}
     try:
