@@ -75,7 +75,8 @@ def _layer_pressure(p_base: float, t_base: float, lapse: float, dh: float) -> tu
     if lapse == 0.0:
         return t_base, p_base * math.exp(-GRAVITY * dh / (GAS_CONSTANT * t_base))
     t = t_base + lapse * dh
-    return t, p_base * (t / t_base) ** (-GRAVITY / (GAS_CONSTANT * lapse))
+    # math.pow, not **: compiled (fmus/kernels.py), ** between C doubles may round differently.
+    return t, p_base * math.pow(t / t_base, -GRAVITY / (GAS_CONSTANT * lapse))
 
 
 def _layer_bases() -> tuple[tuple[float, float, float, float], ...]:

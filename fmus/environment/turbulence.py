@@ -226,21 +226,28 @@ class DrydenFilters(NamedTuple):
 
 
 def dryden_filters(scales: TurbulenceScales, airspeed: float, wingspan: float) -> DrydenFilters:
-    """Filter time constants and gains (eqs 46-48 and the 1797 H_p, H_q, H_r), V floored at 1 m/s."""
-    v = max(airspeed, MIN_FILTER_AIRSPEED)
-    s = scales
-    b = wingspan
+    """Filter time constants and gains (eqs 46-48 and the 1797 H_p, H_q, H_r), V floored at 1 m/s.
+
+    Recomputed every step the airspeed or altitude changes: the `float` declarations make the
+    locals C doubles where the module is compiled (fmus/kernels.py)."""
+    sigma_u: float; sigma_v: float; sigma_w: float; length_u: float; length_v: float  # noqa: E702
+    length_w: float  # noqa: E702
+    sigma_u, sigma_v, sigma_w, length_u, length_v, length_w = scales
+    v: float = max(airspeed, MIN_FILTER_AIRSPEED)
+    b: float = wingspan
+    pi: float = math.pi
     return DrydenFilters(
-        t_u=s.length_u / v,
-        t_v=2.0 * s.length_v / v,
-        t_w=2.0 * s.length_w / v,
-        t_p=4.0 * b / (math.pi * v),
-        t_r=3.0 * b / (math.pi * v),
-        c_u=s.sigma_u * math.sqrt(2.0 * s.length_u / (math.pi * v)),
-        c_v=s.sigma_v * math.sqrt(2.0 * s.length_v / (math.pi * v)),
-        c_w=s.sigma_w * math.sqrt(2.0 * s.length_w / (math.pi * v)),
-        c_p=(s.sigma_w * math.sqrt(0.8 / v) * (math.pi / (4.0 * b)) ** (1.0 / 6.0)
-             / (2.0 * s.length_w) ** (1.0 / 3.0)),
+        t_u=length_u / v,
+        t_v=2.0 * length_v / v,
+        t_w=2.0 * length_w / v,
+        t_p=4.0 * b / (pi * v),
+        t_r=3.0 * b / (pi * v),
+        c_u=sigma_u * math.sqrt(2.0 * length_u / (pi * v)),
+        c_v=sigma_v * math.sqrt(2.0 * length_v / (pi * v)),
+        c_w=sigma_w * math.sqrt(2.0 * length_w / (pi * v)),
+        # math.pow, not **: between C doubles Cython's ** may round the last bit differently.
+        c_p=(sigma_w * math.sqrt(0.8 / v) * math.pow(pi / (4.0 * b), 1.0 / 6.0)
+             / math.pow(2.0 * length_w, 1.0 / 3.0)),
     )
 
 
@@ -289,19 +296,22 @@ class _Coefficients(NamedTuple):
 
 
 def _lag(time_constant: float, h: float) -> tuple[float, float]:
-    beta = h / (2.0 * time_constant)
+    beta: float = h / (2.0 * time_constant)
     return (1.0 - beta) / (1.0 + beta), beta / (1.0 + beta)
 
 
 def _coefficients(f: DrydenFilters, h: float) -> _Coefficients:
+    c_u: float; c_v: float; c_w: float; c_p: float; k_u: float; k_v: float; k_w: float  # noqa: E702
+    k_p: float; noise: float  # noqa: E702  C doubles where compiled, as in dryden_filters
+    c_u, c_v, c_w, c_p = f.c_u, f.c_v, f.c_w, f.c_p
     noise = math.sqrt(math.pi / h)
     a_u, k_u = _lag(f.t_u, h)
     a_v, k_v = _lag(f.t_v, h)
     a_w, k_w = _lag(f.t_w, h)
     a_p, k_p = _lag(f.t_p, h)
     a_r, k_r = _lag(f.t_r, h)
-    return _Coefficients(a_u, k_u * f.c_u * noise, a_v, k_v, k_v * f.c_v * noise,
-                         a_w, k_w, k_w * f.c_w * noise, a_p, k_p, k_p * f.c_p * noise, a_r, k_r)
+    return _Coefficients(a_u, k_u * c_u * noise, a_v, k_v, k_v * c_v * noise,
+                         a_w, k_w, k_w * c_w * noise, a_p, k_p, k_p * c_p * noise, a_r, k_r)
 
 
 def _advance(x, n_old, n_new, c: _Coefficients) -> tuple:
