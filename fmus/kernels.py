@@ -3,13 +3,17 @@
 There is one source of the physics, the readable Python of the FMU folders. The modules that run
 every step (KERNEL_MODULES: the airframe's derivative and RK4 step, the Dryden filters, the ISA,
 the IMU chain, the actuator channels, the delay line) are compiled as they are by Cython into C
-extension modules; `float` annotations in them become C doubles, nothing else changes. Where the
-compiled module is not there, Python imports the .py beside it: the plain path is the same code.
+extension modules; `float` annotations in them become C doubles, and the classes declared in a
+Cython declarations file beside their module (common/delay.pxd, sensors/core.pxd,
+actuators/core.pxd: the delay line, the IMU axis, the actuator channel) become extension types
+with C fields; nothing else changes. Where the compiled module is not there, Python imports the .py
+beside it: the plain path is the same code.
 
 Same numbers on both paths: Cython keeps Python's order of operations and IEEE double arithmetic,
 the math functions are the same C library's, and the C compiler is told not to contract a*b + c
-into fused multiply-adds (-ffp-contract=off) nor to reassociate (no -ffast-math). The results are
-bit-identical (tests/test_kernels.py runs both paths side by side).
+into fused multiply-adds (-ffp-contract=off) nor to reassociate (no -ffast-math); powers are
+written math.pow (Python's own function on both paths). The results are bit-identical
+(tests/test_kernels.py runs both paths side by side; docs/kernels.md has the rules for kernel code).
 
 Which path (`F16SIM_KERNELS`, read by build-fmus and by the in-process import):
   auto      compiled where Cython and a C compiler are available, otherwise plain, saying why;
@@ -148,7 +152,7 @@ def declarations(source: Path) -> Path:
 def _module_digest(module: str, source: Path) -> str:
     h = hashlib.sha256()
     h.update(f"{module}\n{build_key(COMPILED)}\n{' '.join(CYTHON_DIRECTIVES)}\n{sys.version}\n".encode())
-    h.update(Path(__file__).read_bytes())  # the recipe (compile_module) itself
+    h.update(Path(__file__).read_bytes())  # the recipe (compiled_module) itself
     h.update(source.read_bytes() + b"\0")
     if declarations(source).is_file():
         h.update(declarations(source).read_bytes())

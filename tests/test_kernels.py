@@ -6,6 +6,7 @@ suite's other tests run on whichever path F16SIM_KERNELS selects (CI runs them o
 """
 from __future__ import annotations
 
+import importlib.machinery
 import json
 import os
 import subprocess
@@ -110,7 +111,7 @@ def test_fmu_carries_digest_named_extension_modules_and_matches_the_plain_fmu(tm
         pytest.skip("F16SIM_KERNELS=plain: the session's FMUs are plain")
     names = zipfile.ZipFile(compiled).namelist()
     package = info["package"]
-    suffix = kernels.importlib.machinery.EXTENSION_SUFFIXES[0]
+    suffix = importlib.machinery.EXTENSION_SUFFIXES[0]
     for relative in kernels.KERNEL_MODULES["actuators"]:
         assert f"resources/{package}/{relative[:-3]}{suffix}" in names  # beside its .py
         assert f"resources/{package}/{relative}" in names
