@@ -140,7 +140,8 @@ def build_key(choice: str | None = None) -> str:
 
 def _default_cache() -> Path:
     """Compiled modules of this user, keyed by digest of everything that decides them (never stale)."""
-    return Path(tempfile.gettempdir()) / f"f16sim-kernels-{os.getuid()}"
+    user = os.getuid() if hasattr(os, "getuid") else os.environ.get("USERNAME", "user")  # Windows: no uid
+    return Path(tempfile.gettempdir()) / f"f16sim-kernels-{user}"
 
 
 def declarations(source: Path) -> Path:
