@@ -251,21 +251,28 @@ class DrydenFilters(NamedTuple):
 
 
 def dryden_filters(scales: TurbulenceScales, airspeed: float, wingspan: float) -> DrydenFilters:
-    """Filter time constants and gains (eqs 46-48 and the 1797 H_p, H_q, H_r), V floored at 1 m/s."""
-    v = max(airspeed, MIN_FILTER_AIRSPEED)
-    s = scales
-    b = wingspan
+    """Filter time constants and gains (eqs 46-48 and the 1797 H_p, H_q, H_r), V floored at 1 m/s.
+
+    Recomputed every step the airspeed or altitude changes: the `float` declarations make the
+    locals C doubles where the module is compiled (fmus/kernels.py)."""
+    sigma_u: float; sigma_v: float; sigma_w: float; length_u: float; length_v: float  # noqa: E702
+    length_w: float  # noqa: E702
+    sigma_u, sigma_v, sigma_w, length_u, length_v, length_w = scales
+    v: float = max(airspeed, MIN_FILTER_AIRSPEED)
+    b: float = wingspan
+    pi: float = math.pi
     return DrydenFilters(
-        t_u=s.length_u / v,
-        t_v=2.0 * s.length_v / v,
-        t_w=2.0 * s.length_w / v,
-        t_p=4.0 * b / (math.pi * v),
-        t_r=3.0 * b / (math.pi * v),
-        c_u=s.sigma_u * math.sqrt(2.0 * s.length_u / (math.pi * v)),
-        c_v=s.sigma_v * math.sqrt(2.0 * s.length_v / (math.pi * v)),
-        c_w=s.sigma_w * math.sqrt(2.0 * s.length_w / (math.pi * v)),
-        c_p=(s.sigma_w * math.sqrt(0.8 / v) * (math.pi / (4.0 * b)) ** (1.0 / 6.0)
-             / (2.0 * s.length_w) ** (1.0 / 3.0)),
+        t_u=length_u / v,
+        t_v=2.0 * length_v / v,
+        t_w=2.0 * length_w / v,
+        t_p=4.0 * b / (pi * v),
+        t_r=3.0 * b / (pi * v),
+        c_u=sigma_u * math.sqrt(2.0 * length_u / (pi * v)),
+        c_v=sigma_v * math.sqrt(2.0 * length_v / (pi * v)),
+        c_w=sigma_w * math.sqrt(2.0 * length_w / (pi * v)),
+        # math.pow, not **: between C doubles Cython's ** may round the last bit differently.
+        c_p=(sigma_w * math.sqrt(0.8 / v) * math.pow(pi / (4.0 * b), 1.0 / 6.0)
+             / math.pow(2.0 * length_w, 1.0 / 3.0)),
     )
 
 
@@ -314,39 +321,54 @@ class _Coefficients(NamedTuple):
 
 
 def _lag(time_constant: float, h: float) -> tuple[float, float]:
-    beta = h / (2.0 * time_constant)
+    beta: float = h / (2.0 * time_constant)
     return (1.0 - beta) / (1.0 + beta), beta / (1.0 + beta)
 
 
 def _coefficients(f: DrydenFilters, h: float) -> _Coefficients:
+    c_u: float; c_v: float; c_w: float; c_p: float; k_u: float; k_v: float; k_w: float  # noqa: E702
+    k_p: float; noise: float  # noqa: E702  C doubles where compiled, as in dryden_filters
+    c_u, c_v, c_w, c_p = f.c_u, f.c_v, f.c_w, f.c_p
     noise = math.sqrt(math.pi / h)
     a_u, k_u = _lag(f.t_u, h)
     a_v, k_v = _lag(f.t_v, h)
     a_w, k_w = _lag(f.t_w, h)
     a_p, k_p = _lag(f.t_p, h)
     a_r, k_r = _lag(f.t_r, h)
-    return _Coefficients(a_u, k_u * f.c_u * noise, a_v, k_v, k_v * f.c_v * noise,
-                         a_w, k_w, k_w * f.c_w * noise, a_p, k_p, k_p * f.c_p * noise, a_r, k_r)
+    return _Coefficients(a_u, k_u * c_u * noise, a_v, k_v, k_v * c_v * noise,
+                         a_w, k_w, k_w * c_w * noise, a_p, k_p, k_p * c_p * noise, a_r, k_r)
 
 
 def _advance(x, n_old, n_new, c: _Coefficients) -> tuple:
     """One trapezoidal step of the eight lags; x = STATE_NAMES values, n_old / n_new = the unit
     normal samples n of the four noises (NOISE_NAMES; eta = sqrt(pi/h) n) at the start and the end
     of the step. Stages in cascade use their input's old and new values: the trapezoidal rule on
-    the lower-triangular system, solved by forward substitution."""
+    the lower-triangular system, solved by forward substitution.
+
+    The `float` declarations make every local a C double where the module is compiled
+    (fmus/kernels.py); in plain Python they are annotations only."""
+    x_u: float; x_v1: float; x_v2: float; x_w1: float; x_w2: float; x_p: float; x_q: float  # noqa: E702
+    x_r: float; a_u: float; g_u: float; a_v: float; k_v: float; g_v: float; a_w: float  # noqa: E702
+    k_w: float; g_w: float; a_p: float; k_p: float; g_p: float; a_r: float; k_r: float  # noqa: E702
+    o_u: float; o_v: float; o_w: float; o_p: float; n_u: float; n_v: float; n_w: float  # noqa: E702
+    n_p: float  # noqa: E702
     x_u, x_v1, x_v2, x_w1, x_w2, x_p, x_q, x_r = x
-    v_old = SQRT3 * x_v1 + (1.0 - SQRT3) * x_v2
-    w_old = SQRT3 * x_w1 + (1.0 - SQRT3) * x_w2
-    x_u = c.a_u * x_u + c.g_u * (n_old[0] + n_new[0])
-    v1 = c.a_v * x_v1 + c.g_v * (n_old[1] + n_new[1])
-    x_v2 = c.a_v * x_v2 + c.k_v * (x_v1 + v1)
-    w1 = c.a_w * x_w1 + c.g_w * (n_old[2] + n_new[2])
-    x_w2 = c.a_w * x_w2 + c.k_w * (x_w1 + w1)
-    x_p = c.a_p * x_p + c.g_p * (n_old[3] + n_new[3])
-    v_new = SQRT3 * v1 + (1.0 - SQRT3) * x_v2
-    w_new = SQRT3 * w1 + (1.0 - SQRT3) * x_w2
-    x_q = c.a_p * x_q + c.k_p * (w_old + w_new)
-    x_r = c.a_r * x_r + c.k_r * (v_old + v_new)
+    a_u, g_u, a_v, k_v, g_v, a_w, k_w, g_w, a_p, k_p, g_p, a_r, k_r = c
+    o_u, o_v, o_w, o_p = n_old
+    n_u, n_v, n_w, n_p = n_new
+    sqrt3: float = SQRT3
+    v_old = sqrt3 * x_v1 + (1.0 - sqrt3) * x_v2
+    w_old = sqrt3 * x_w1 + (1.0 - sqrt3) * x_w2
+    x_u = a_u * x_u + g_u * (o_u + n_u)
+    v1 = a_v * x_v1 + g_v * (o_v + n_v)
+    x_v2 = a_v * x_v2 + k_v * (x_v1 + v1)
+    w1 = a_w * x_w1 + g_w * (o_w + n_w)
+    x_w2 = a_w * x_w2 + k_w * (x_w1 + w1)
+    x_p = a_p * x_p + g_p * (o_p + n_p)
+    v_new = sqrt3 * v1 + (1.0 - sqrt3) * x_v2
+    w_new = sqrt3 * w1 + (1.0 - sqrt3) * x_w2
+    x_q = a_p * x_q + k_p * (w_old + w_new)
+    x_r = a_r * x_r + k_r * (v_old + v_new)
     return (x_u, v1, x_v2, w1, x_w2, x_p, x_q, x_r)
 
 
