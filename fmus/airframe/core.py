@@ -349,7 +349,7 @@ class AirframeModel:
         k3 = evaluate(_advanced(x, half, k2))
         k4 = evaluate(_advanced(x, dt, k3))
         sixth: float = dt / 6.0
-        a: float; b1: float; b2: float; b3: float; b4: float  # noqa: E702
+        a: float; b1: float; b2: float; b3: float; b4: float  # noqa: E702, F842 (C doubles for the loop below when compiled)
         new = [a + sixth * (b1 + 2.0 * (b2 + b3) + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
         norm: float
         # Renormalise the quaternion: RK4 keeps |q| = 1 only to its truncation error.
