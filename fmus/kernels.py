@@ -112,11 +112,8 @@ def why_not_compiled() -> str:
     """Empty if the kernels can be compiled here, else the reason."""
     if _cython_version() is None or importlib.util.find_spec("Cython") is None:
         return "Cython is not installed"
-    if _compiler() is None:
-        return "no C compiler (cc, gcc or clang) found"
-    if not (Path(sysconfig.get_paths()["include"]) / "Python.h").is_file():
-        return "the Python headers (Python.h) are not installed"
-    return ""
+    from .export import toolchain_problem  # the same compiler and headers the export library needs
+    return toolchain_problem()
 
 
 def resolve(choice: str | None = None) -> tuple[str, str]:

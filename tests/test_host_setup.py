@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import os
 import re
-import shutil
 import subprocess
 import sys
 import zipfile
@@ -18,7 +17,6 @@ from pathlib import Path
 
 import pytest
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
 from fmu_harness import FmuInstance, built_fmu
 from test_clean_exit import FMUCHECK, needs_fmucheck, run_fmucheck
 
@@ -186,8 +184,6 @@ print("ok")
     done = subprocess.run([sys.executable, "-I", "-c", script], capture_output=True, text=True, timeout=120,
                           cwd=tmp_path)
     assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr[-2000:]
-    assert FMU2Slave  # the same class the script used
-    shutil.rmtree(folder)
 
 
 def test_a_value_reference_that_is_not_real_fails_get_and_set_real_with_fmi2error():

@@ -15,7 +15,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
-from f16sim.fmus import build, kernels
+from f16sim.fmus import build, export, kernels
 from f16sim.orchestrator.fmu_instance import FmuInstance
 from fmu_harness import built_fmu
 
@@ -72,7 +72,7 @@ def test_without_cython_auto_is_plain_with_the_reason_and_compiled_is_an_error(m
     with pytest.raises(kernels.KernelError, match="Cython is not installed"):
         kernels.resolve("compiled")
     monkeypatch.setattr(kernels, "_cython_version", lambda: "3")
-    monkeypatch.setattr(kernels, "_compiler", lambda: None)
+    monkeypatch.setattr(export, "_compiler", lambda: None)  # the one compiler look-up both native parts use
     assert kernels.resolve("auto") == (kernels.PLAIN, "no C compiler (cc, gcc or clang) found")
 
 

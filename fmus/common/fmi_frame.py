@@ -30,8 +30,8 @@ import os
 import pickle
 import sys
 import traceback
-from pathlib import Path
 from abc import abstractmethod
+from pathlib import Path
 from typing import Optional
 from xml.etree.ElementTree import Element, SubElement
 

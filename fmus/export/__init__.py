@@ -96,17 +96,23 @@ def _fmi_headers() -> Path:
     return Path(fmpy.__file__).resolve().parent / "c-code"
 
 
+def toolchain_problem() -> str:
+    """Empty if a C extension for this Python can be compiled here (a C compiler and Python.h),
+    else what is missing. Shared with the physics kernels (fmus/kernels.py)."""
+    if _compiler() is None:
+        return "no C compiler (cc, gcc or clang) found"
+    if not (Path(sysconfig.get_paths()["include"]) / "Python.h").is_file():
+        return "the Python headers (Python.h) are not installed"
+    return ""
+
+
 def _why_not_compiled() -> str:
     """Empty if the f16sim library can be compiled here, else the reason."""
     if sys.platform != "linux" or platform.machine() not in ("x86_64", "AMD64"):
         return f"the f16sim library is built for linux64 only, this is {sys.platform} {platform.machine()}"
-    if _compiler() is None:
-        return "no C compiler (cc, gcc or clang) found"
     if libpython() is None:
         return "this Python has no shared libpython (built without --enable-shared)"
-    if not (Path(sysconfig.get_paths()["include"]) / "Python.h").is_file():
-        return "the Python headers (Python.h) are not installed"
-    return ""
+    return toolchain_problem()
 
 
 def _digest(compiler: str) -> str:
