@@ -24,8 +24,8 @@ from f16sim.fmus.airframe.core import (
     document_scenario_commands,
 )
 from f16sim.fmus.airframe.nasa_f16 import nasa_f16_aircraft
-from f16sim.orchestrator.fmu_instance import FmuInstance
-from f16sim.orchestrator.trim import FlightCondition, trim
+from f16sim.orchestrator.cosim.fmu_instance import FmuInstance
+from f16sim.orchestrator.analysis.trim import FlightCondition, trim
 from timing import H, arguments, built, report, time_fmu
 
 RHO = 1.225

@@ -23,7 +23,8 @@ from pathlib import Path
 from timing import machine
 
 from f16sim.fmus.build import build_fmu
-from f16sim.orchestrator import campaign, scenario
+from f16sim.orchestrator import campaign
+from f16sim.orchestrator.scenario import schema as scenario
 
 
 def same_results(a: Path, b: Path) -> bool:

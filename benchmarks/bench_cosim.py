@@ -23,7 +23,8 @@ import time
 
 from f16sim.fmus import kernels
 from f16sim.fmus.build import build_fmu
-from f16sim.orchestrator import master, scenario
+from f16sim.orchestrator.cosim import master
+from f16sim.orchestrator.scenario import schema as scenario
 
 
 def document_with_turbulence(duration: float) -> scenario.Scenario:

@@ -19,7 +19,7 @@ from timing import machine
 
 from f16sim.fmus.build import build_fmu
 from f16sim.fmus.export import export_library
-from f16sim.orchestrator.fmu_instance import FmuInstance
+from f16sim.orchestrator.cosim.fmu_instance import FmuInstance
 
 CALLS = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")
 

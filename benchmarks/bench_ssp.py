@@ -5,7 +5,7 @@
 The document scenario (its constant base commands; exported with `f16sim export-ssp`), at 1 ms.
 Our master (Jacobi and Gauss-Seidel, recording at the scenario's 100 Hz) runs in this process;
 libcosim (stepping only, outputs read at the end) and fmpy-SSP (which reads every connector at
-every step, by design) each in a child process (orchestrator/ssp_hosts.py). Wall time is the
+every step, by design) each in a child process (orchestrator/io/ssp_hosts.py). Wall time is the
 stepping loop only, except for fmpy-SSP,
 whose simulate_ssp includes instantiating and initialising the four FMUs (fmpy has no separate
 loop): its figure is therefore slightly pessimistic. Medians over the runs.
@@ -25,9 +25,9 @@ from pathlib import Path
 import numpy as np
 
 from f16sim.fmus.build import build_fmu
-from f16sim.orchestrator import scenario
-from f16sim.orchestrator.master import simulate
-from f16sim.orchestrator.ssp import export_ssp
+from f16sim.orchestrator.scenario import schema as scenario
+from f16sim.orchestrator.cosim.master import simulate
+from f16sim.orchestrator.io.ssp import export_ssp
 
 
 def main() -> None:
@@ -50,7 +50,7 @@ def main() -> None:
             walls[f"master {scheme}"].append(r.wall_time)
         for tool, key in (("libcosim", "libcosim"), ("fmpy", "fmpy-SSP")):
             out = tmp / f"{tool}.npz"
-            subprocess.run([sys.executable, "-m", "f16sim.orchestrator.ssp_hosts", tool, str(archive),
+            subprocess.run([sys.executable, "-m", "f16sim.orchestrator.io.ssp_hosts", tool, str(archive),
                             str(steps), str(out), "--no-record"], check=True)
             with np.load(out) as data:
                 walls[key].append(float(data["wall_time"]))

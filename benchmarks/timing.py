@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Callable, Sequence
 
 from f16sim.fmus.build import build_fmu
-from f16sim.orchestrator.fmu_instance import FmuInstance
+from f16sim.orchestrator.cosim.fmu_instance import FmuInstance
 
 H = 1e-3  # s, the suite's step
 

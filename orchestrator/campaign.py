@@ -40,8 +40,8 @@ from typing import Callable
 import numpy as np
 
 from ..fmus.build import DEFAULT_BUILD_DIR, build_fmu
-from .master import FmiComponent, simulate
-from .profiles import ScenarioError
+from .cosim.master import FmiComponent, simulate
+from .scenario.profiles import ScenarioError
 
 DISTRIBUTIONS = ("normal", "uniform", "list")
 SEED_RANGE = (0, 2**31 - 1)  # the suite's FMUs take seeds in [0, 2147483647]
@@ -120,7 +120,7 @@ def _parameter(where: str, key: str, variables: dict):
 
 
 def _dispersion(where: str, key: str, spec, variable) -> Dispersion:
-    from .scenario import _number, _parameter_value
+    from .scenario.schema import _number, _parameter_value
 
     if not isinstance(spec, dict) or len(spec) != 1:
         raise ScenarioError(f"{where} = {spec!r}: expected one of {{normal = [mean, std]}}, "
@@ -158,7 +158,7 @@ def campaign_spec(table, dispersions, variables: dict, recorded: dict | None = N
     variables: component name -> its FMU's variables; recorded: the scenario's recording.signals
     (per component), the default of `signals` when given.
     """
-    from .scenario import _check_keys, _number
+    from .scenario.schema import _check_keys, _number
 
     if not isinstance(table, dict):
         raise ScenarioError(f"campaign = {table!r}: expected a table with {', '.join(sorted(CAMPAIGN_KEYS))}")
@@ -255,7 +255,7 @@ def worker_counts() -> dict[str, int]:
 
 
 def _scenario(job: dict):
-    from . import scenario as scenarios
+    from .scenario import schema as scenarios
 
     sc = _SCENARIOS.get(job["scenario_key"])
     if sc is None:
@@ -383,7 +383,7 @@ def write_band_plots(folder: Path, grid: np.ndarray, signals: dict[str, np.ndarr
     or middle percentile as a line. Angles in deg, like the run plots."""
     import matplotlib.pyplot as plt
 
-    from .plots import _display
+    from .io.plots import _display
 
     written = []
     pairs = [(percentiles[i], percentiles[-1 - i]) for i in range(len(percentiles) // 2)]
@@ -635,7 +635,7 @@ def _load(which):
     """(Scenario, its TOML file or None) from a bundled name, a TOML path or the TOML's data (a
     dict). Not from a Scenario object: workers rebuild the scenario from its TOML data, so changes
     made to a loaded Scenario would not reach them."""
-    from . import scenario as scenarios
+    from .scenario import schema as scenarios
 
     if isinstance(which, dict):
         return scenarios.from_dict(which), None

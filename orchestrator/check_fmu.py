@@ -19,7 +19,7 @@ Rows of the report, in order:
   that a crash there cannot take the report with it. State save/restore is "n/a" for an FMU that
   does not declare canGetAndSetFMUstate and canSerializeFMUstate (optional in FMI 2.0).
 - slot (with --slot): whether the variables fit that place of the suite's system
-  (orchestrator/system.py, closed loop with the example controller's wiring): each variable
+  (orchestrator/cosim/system.py, closed loop with the example controller's wiring): each variable
   connected there by name, with its causality and the unit of what it connects to. A component
   slot (Actuators, Environment, Airframe, Sensors) needs every connected variable; the Controller
   slot (the default wiring of a [controller] table) needs no particular signal, but each input
@@ -148,7 +148,7 @@ class SlotPort:
 def slot_ports(slot: str) -> dict[str, SlotPort]:
     """The variables the suite's system connects at `slot` (the closed loop with the example
     controller's wiring), with the causality and the unit of what each connects to."""
-    from .system import COMMAND_UNITS, COMMANDS, example_controller_mapping, f16_system, interface_of, \
+    from .cosim.system import COMMAND_UNITS, COMMANDS, example_controller_mapping, f16_system, interface_of, \
         with_controller
 
     system = with_controller(f16_system(), "Controller", *example_controller_mapping())
@@ -171,7 +171,7 @@ def slot_ports(slot: str) -> dict[str, SlotPort]:
 
 def slot_problems(fmu: Path, slot: str) -> tuple[list[str], str]:
     """(what does not fit, a summary of what does) for the FMU's variables at `slot`."""
-    from .system import interface_of
+    from .cosim.system import interface_of
 
     ports, own = slot_ports(slot), interface_of(slot, fmu_path=fmu)
     controller = slot == "Controller"

@@ -44,9 +44,9 @@ SUMMARY_SIGNALS = [  # (signal, label, to display, unit)
 
 
 def _run(args) -> int:
-    from .master import StepFailure
-    from .profiles import ScenarioError
-    from .results import OutputFolderError
+    from .cosim.master import StepFailure
+    from .scenario.profiles import ScenarioError
+    from .io.results import OutputFolderError
     from .run import ProgressBar, run_scenario
 
     bar = ProgressBar(f"{args.scenario}", force=args.progress)
@@ -81,8 +81,8 @@ def _run(args) -> int:
 
 
 def _plot(args) -> int:
-    from .plots import write_plots
-    from .results import RunFolderError, read_run
+    from .io.plots import write_plots
+    from .io.results import RunFolderError, read_run
 
     try:
         run = read_run(args.folder)
@@ -96,7 +96,7 @@ def _plot(args) -> int:
 
 
 def _list(args) -> int:
-    from . import scenario
+    from .scenario import schema as scenario
 
     names = scenario.bundled()
     width = max(map(len, names))
@@ -152,10 +152,10 @@ def _build_fmus(args) -> int:
 
 
 def _trim(args) -> int:
-    from .linearize import linearize, modes, modes_report, save_modes, with_actuators, with_sensors
+    from .analysis.linearize import linearize, modes, modes_report, save_modes, with_actuators, with_sensors
     from ..fmus.airframe.parameters import aircraft_from_parameters
     from ..fmus.common.errors import ParameterError
-    from .trim import DEG, FlightCondition, TrimError, save_trim, trim
+    from .analysis.trim import DEG, FlightCondition, TrimError, save_trim, trim
 
     try:
         aircraft = aircraft_from_parameters({"aircraft": args.aircraft, "cg_position": args.cg_position})
@@ -191,9 +191,9 @@ def _trim(args) -> int:
 
 
 def _export_ssp(args) -> int:
-    from . import scenario as scenarios
-    from .profiles import ScenarioError
-    from .ssp import ExportError, export_ssp
+    from .scenario import schema as scenarios
+    from .scenario.profiles import ScenarioError
+    from .io.ssp import ExportError, export_ssp
 
     try:
         sc = scenarios.load(args.scenario)
@@ -208,7 +208,7 @@ def _export_ssp(args) -> int:
 
 def _campaign(args) -> int:
     from .campaign import SchedulerError, run_campaign, summary
-    from .profiles import ScenarioError
+    from .scenario.profiles import ScenarioError
     from .run import ProgressBar
 
     bar = ProgressBar(f"{args.scenario}", force=args.progress)

@@ -14,10 +14,10 @@ from pathlib import Path
 from typing import Callable
 
 from ..fmus.build import DEFAULT_BUILD_DIR, build_fmu, recorded_digest, source_digest
-from . import scenario as scenarios
-from .master import RunResult, simulate
-from .plots import write_plots
-from .results import prepare_run_folder, write_run
+from .scenario import schema as scenarios
+from .cosim.master import RunResult, simulate
+from .io.plots import write_plots
+from .io.results import prepare_run_folder, write_run
 
 
 def _versions() -> dict[str, str]:

@@ -10,7 +10,7 @@
     with load_fmu("build/MyControlLaw.fmu") as fmu: ...     # an FMU of your own, by path
 
 Inputs are given by name, each as a number (held), a function of time t (s), a command profile
-(`command_profile`: the scenario profiles of orchestrator/profiles.py, in the unit named, converted
+(`command_profile`: the scenario profiles of orchestrator/scenario/profiles.py, in the unit named, converted
 to SI once) or the same profile as a table, as in a scenario's [commands.<key>]:
 {"type": "doublet", "unit": "deg", "start": 0.1, "width": 0.2, "amplitude": 2.0}. A profile's SI
 unit must be the input's declared unit; profiles know the scenarios' command units (deg, rad, N,
@@ -37,8 +37,8 @@ from typing import Callable, Union
 import numpy as np
 
 from ..fmus.build import DEFAULT_BUILD_DIR, FMU_FOLDERS, build_fmu
-from .fmu_instance import FmuError, FmuInstance
-from .profiles import UNIT_SUFFIXES, Profile, build_profile
+from .cosim.fmu_instance import FmuError, FmuInstance
+from .scenario.profiles import UNIT_SUFFIXES, Profile, build_profile
 
 Input = Union[float, int, bool, Callable[[float], float], Profile, dict]
 
@@ -84,7 +84,7 @@ def model_variables(fmu: str | Path) -> tuple[ET.Element, list[ET.Element], dict
 
 # -- inputs --------------------------------------------------------------------------------------
 def command_profile(kind: str, unit: str = "rad", **keys) -> Profile:
-    """A command profile of orchestrator/profiles.py (constant, step, pulse, doublet, 3-2-1-1,
+    """A command profile of orchestrator/scenario/profiles.py (constant, step, pulse, doublet, 3-2-1-1,
     sine, chirp, table), its keys as in a scenario's [commands.<key>] table, values in `unit`
     (one of deg, rad, N, kN, pct), returned in SI. Raises ScenarioError on a bad key or value."""
     if unit not in UNIT_SUFFIXES:

@@ -2,8 +2,8 @@
 
     python scripts/controller_design.py          # prints open- and closed-loop eigenvalues
 
-The plant: the airframe linearised about the level trim at 200 m/s, 1000 m (orchestrator/trim.py,
-orchestrator/linearize.py) in series with the actuators' linear dynamics (`with_actuators`) and the
+The plant: the airframe linearised about the level trim at 200 m/s, 1000 m (orchestrator/analysis/trim.py,
+orchestrator/analysis/linearize.py) in series with the actuators' linear dynamics (`with_actuators`) and the
 gyros' deterministic dynamics (`with_sensors`: first-order filter + Pade delay). The control law of
 fmus/controller/core.py adds two states: the integral of the pitch-attitude error and the low-pass
 of the measured yaw rate (the washout is r_m minus it). Noise, biases, the 1 ms sample-and-hold and
@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 from f16sim.fmus.controller.core import Gains
-from f16sim.orchestrator.linearize import linearize, with_actuators, with_sensors
-from f16sim.orchestrator.trim import FlightCondition, trim
+from f16sim.orchestrator.analysis.linearize import linearize, with_actuators, with_sensors
+from f16sim.orchestrator.analysis.trim import FlightCondition, trim
 
 DESIGN_POINT = FlightCondition(airspeed=200.0, altitude=1000.0)
 

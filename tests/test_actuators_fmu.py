@@ -12,7 +12,7 @@ from f16sim.fmus.actuators.core import (
     TRANSPORT,
     ActuatorSystem,
 )
-from f16sim.orchestrator.fmu_instance import FmuError
+from f16sim.orchestrator.cosim.fmu_instance import FmuError
 from fmu_harness import (
     FmuInstance,
     assert_parameter_refused,

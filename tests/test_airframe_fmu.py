@@ -15,7 +15,7 @@ from f16sim.fmus.airframe.core import (
     InitialCondition,
     document_scenario_commands,
 )
-from f16sim.orchestrator.fmu_instance import FmuError
+from f16sim.orchestrator.cosim.fmu_instance import FmuError
 from fmu_harness import (
     FmuInstance,
     assert_parameter_refused,

@@ -21,10 +21,11 @@ from fmu_harness import built_fmu
 from scipy import stats
 
 from f16sim.fmus.airframe.fmu import Airframe
-from f16sim.orchestrator import campaign, scenario
+from f16sim.orchestrator import campaign
+from f16sim.orchestrator.scenario import schema as scenario
 from f16sim.orchestrator.cli import main
-from f16sim.orchestrator.master import FmiComponent, simulate
-from f16sim.orchestrator.profiles import ScenarioError
+from f16sim.orchestrator.cosim.master import FmiComponent, simulate
+from f16sim.orchestrator.scenario.profiles import ScenarioError
 
 RUNS = 4
 CAMPAIGN = """

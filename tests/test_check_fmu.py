@@ -19,7 +19,7 @@ from fmu_harness import build_python_fmu, built_fmu
 
 from f16sim.fmus.build import FMU_FOLDERS
 from f16sim.orchestrator.check_fmu import SLOTS, slot_problems
-from f16sim.orchestrator.system import example_controller_mapping, f16_system, with_controller
+from f16sim.orchestrator.cosim.system import example_controller_mapping, f16_system, with_controller
 
 BROKEN_INITIALISATION = '''
 from pythonfmu import Fmi2Causality, Fmi2Slave, Real
@@ -188,7 +188,7 @@ def test_each_suite_fmu_fits_its_own_slot_and_no_other(slot):
     for model in FMU_FOLDERS:
         problems, summary = slot_problems(built_fmu(model), slot)
         assert (problems == []) == (model == slot), (model, slot, problems)
-    if slot == "Controller":  # the system's own check agrees (orchestrator/system.py)
+    if slot == "Controller":  # the system's own check agrees (orchestrator/cosim/system.py)
         with_controller(f16_system(), "Controller", *example_controller_mapping(),
                         fmu_path=built_fmu("Controller"))
 

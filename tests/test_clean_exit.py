@@ -87,7 +87,7 @@ def test_valgrind_finds_no_access_to_freed_memory_in_a_c_host(tmp_path):
 
 FMPY_CHILD = """
 import sys
-from f16sim.orchestrator.fmu_instance import FmuInstance
+from f16sim.orchestrator.cosim.fmu_instance import FmuInstance
 for path in sys.argv[1:]:
     for k in range(3):  # freed and instantiated again, as a tool rerunning a model does
         with FmuInstance(path, instance_name=f"i{k}") as fmu:

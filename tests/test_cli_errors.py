@@ -14,8 +14,8 @@ from importlib.metadata import version
 from pathlib import Path
 
 import pytest
-from f16sim.orchestrator import scenario
-from f16sim.orchestrator.profiles import ScenarioError
+from f16sim.orchestrator.scenario import schema as scenario
+from f16sim.orchestrator.scenario.profiles import ScenarioError
 
 # 0.2 s of the document set-up with an elevator doublet: enough to write a run folder.
 TINY = """

@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 from f16sim.fmus.common.errors import InputError, ParameterError
 from f16sim.fmus.controller.core import PILOT_CHANNELS, ControlLaw, Gains, Measurements
-from f16sim.orchestrator import scenario as scenarios
-from f16sim.orchestrator.fmu_instance import FmuError
-from f16sim.orchestrator.master import simulate
-from f16sim.orchestrator.profiles import ScenarioError
-from f16sim.orchestrator.system import COMMANDS, InterfaceError, example_controller_mapping, f16_system, with_controller
+from f16sim.orchestrator.scenario import schema as scenarios
+from f16sim.orchestrator.cosim.fmu_instance import FmuError
+from f16sim.orchestrator.cosim.master import simulate
+from f16sim.orchestrator.scenario.profiles import ScenarioError
+from f16sim.orchestrator.cosim.system import COMMANDS, InterfaceError, example_controller_mapping, f16_system, with_controller
 from fmu_harness import FmuInstance, assert_parameter_refused, built_fmu, run_steps
 
 H = 1e-3
@@ -340,8 +340,8 @@ def test_closed_loop_plots_and_ssp_export(closed_and_open, tmp_path):
     import xml.etree.ElementTree as ET
     import zipfile
 
-    from f16sim.orchestrator.plots import write_plots
-    from f16sim.orchestrator.ssp import export_ssp
+    from f16sim.orchestrator.io.plots import write_plots
+    from f16sim.orchestrator.io.ssp import export_ssp
 
     closed_sc, closed, _, _ = closed_and_open
     written = write_plots(tmp_path, closed.time, closed.signals, closed.units)

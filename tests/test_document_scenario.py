@@ -18,9 +18,9 @@ import pytest
 from fmu_harness import FmuInstance, built_fmu, model_variables
 
 from f16sim.fmus.environment.turbulence import INTENSITY_NAMES, turbulence_scales
-from f16sim.orchestrator import scenario
+from f16sim.orchestrator.scenario import schema as scenario
 from f16sim.orchestrator.cli import main
-from f16sim.orchestrator.master import simulate
+from f16sim.orchestrator.cosim.master import simulate
 
 DEVIATIONS = (Path(__file__).parents[1] / "docs" / "deviations.md").read_text()
 
@@ -62,7 +62,7 @@ def _effective(sc: scenario.Scenario, component: str) -> dict:
 def test_f16sim_run_flies_the_document_scenario_by_default(monkeypatch):
     """`f16sim run` without a scenario hands "document" to run_scenario."""
     from f16sim.orchestrator import run
-    from f16sim.orchestrator.profiles import ScenarioError
+    from f16sim.orchestrator.scenario.profiles import ScenarioError
 
     asked = []
 

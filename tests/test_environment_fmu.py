@@ -11,7 +11,7 @@ from f16sim.fmus.environment.core import (
     EnvironmentParameters,
 )
 from f16sim.fmus.environment.turbulence import PARAMETER_NAMES, TurbulenceParameters
-from f16sim.orchestrator.fmu_instance import FmuError
+from f16sim.orchestrator.cosim.fmu_instance import FmuError
 from fmpy import read_model_description
 from fmu_harness import FmuInstance, built_fmu, model_variables, run_steps
 

@@ -2,7 +2,7 @@
 import math
 
 import pytest
-from f16sim.orchestrator.fmu_instance import FmuError
+from f16sim.orchestrator.cosim.fmu_instance import FmuError
 from fmu_harness import FmuInstance, built_fmu
 
 

@@ -15,9 +15,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from f16sim.orchestrator.master import RunResult
-from f16sim.orchestrator.plots import write_plots
-from f16sim.orchestrator.results import RunFolderError, read_timeseries, write_run
+from f16sim.orchestrator.cosim.master import RunResult
+from f16sim.orchestrator.io.plots import write_plots
+from f16sim.orchestrator.io.results import RunFolderError, read_timeseries, write_run
 
 FUZZ = settings(derandomize=True, max_examples=150, deadline=None, database=None,
                 suppress_health_check=[HealthCheck.function_scoped_fixture])

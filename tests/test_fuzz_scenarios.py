@@ -15,8 +15,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from f16sim.orchestrator import scenario
-from f16sim.orchestrator.profiles import ScenarioError, build_profile
+from f16sim.orchestrator.scenario import schema as scenario
+from f16sim.orchestrator.scenario.profiles import ScenarioError, build_profile
 
 TIME_BOUND = 10.0  # s per example; a trim takes ~1 s, a hang would not end
 FUZZ = settings(derandomize=True, max_examples=60, deadline=None, database=None,

@@ -23,7 +23,7 @@ from test_clean_exit import FMUCHECK, needs_fmucheck, run_fmucheck
 from f16sim.fmus import build
 from f16sim.fmus.build import FMU_FOLDERS
 from f16sim.fmus.export import PYTHON_CONFIG
-from f16sim.orchestrator.fmu_instance import FmuError
+from f16sim.orchestrator.cosim.fmu_instance import FmuError
 
 # One parameter per FMU that the core refuses, and what its message must say.
 REFUSED = {
@@ -142,8 +142,8 @@ def test_without_a_compiler_the_build_falls_back_says_so_and_the_fmus_fly(tmp_pa
     # The physics kernels too (fmus/kernels.py): plain Python, and why.
     assert all("plain Python kernels (no C compiler" in line for line in lines), done.stdout
 
-    from f16sim.orchestrator.master import simulate
-    from f16sim.orchestrator.scenario import load
+    from f16sim.orchestrator.cosim.master import simulate
+    from f16sim.orchestrator.scenario.schema import load
 
     sc = load("elevator-doublet")
     paths = {m: tmp_path / "fmus" / f"{m}.fmu" for m in set(sc.system.components.values())}

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 from f16sim.fmus import build, export, kernels
-from f16sim.orchestrator.fmu_instance import FmuInstance
+from f16sim.orchestrator.cosim.fmu_instance import FmuInstance
 from fmu_harness import built_fmu
 
 RUNS = Path(__file__).with_name("kernel_runs.py")

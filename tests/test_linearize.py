@@ -1,4 +1,4 @@
-"""Linearisation and modes (orchestrator/linearize.py): Jacobians against analytic stability and
+"""Linearisation and modes (orchestrator/analysis/linearize.py): Jacobians against analytic stability and
 control derivatives, modes against the classical approximations, the linear model against the
 nonlinear co-simulation, the actuator-augmented model against the Actuators FMU, exports."""
 from __future__ import annotations
@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 from f16sim.fmus.airframe.aircraft_data import F16_DOCUMENT as AC
 from f16sim.fmus.airframe.aircraft_data import STANDARD_GRAVITY as G
-from f16sim.orchestrator import scenario
+from f16sim.orchestrator.scenario import schema as scenario
 from f16sim.orchestrator.cli import main
-from f16sim.orchestrator.linearize import linearize, modes, with_actuators
-from f16sim.orchestrator.master import simulate
-from f16sim.orchestrator.trim import FlightCondition, trim
+from f16sim.orchestrator.analysis.linearize import linearize, modes, with_actuators
+from f16sim.orchestrator.cosim.master import simulate
+from f16sim.orchestrator.analysis.trim import FlightCondition, trim
 from scipy.io import loadmat
 from scipy.signal import lsim
 from flight_references import short_period_approximation
@@ -258,7 +258,7 @@ def test_sensor_augmented_model_has_the_imu_transfer_functions(level):
     (1 - T s/2) / (1 + T s/2). Reference: at any frequency, measured / true output = that product,
     evaluated here from the document's formulas (tolerance 1e-9: both sides are double-precision
     evaluations of well-conditioned complex quotients)."""
-    from f16sim.orchestrator.linearize import with_sensors
+    from f16sim.orchestrator.analysis.linearize import with_sensors
 
     _, lin = level
     aug = with_sensors(with_actuators(lin))

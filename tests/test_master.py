@@ -6,11 +6,11 @@ import math
 
 import numpy as np
 import pytest
-from f16sim.orchestrator import scenario
-from f16sim.orchestrator.master import StopCondition, simulate
-from f16sim.orchestrator.results import mat_name, read_timeseries
+from f16sim.orchestrator.scenario import schema as scenario
+from f16sim.orchestrator.cosim.master import StopCondition, simulate
+from f16sim.orchestrator.io.results import mat_name, read_timeseries
 from f16sim.orchestrator.run import run_scenario
-from f16sim.orchestrator.system import Connection, SystemDescription
+from f16sim.orchestrator.cosim.system import Connection, SystemDescription
 from fmu_harness import built_fmu
 from scipy.io import loadmat
 

@@ -23,10 +23,10 @@ from f16sim.fmus.airframe.nasa_f16 import (
     table_aerodynamics,
 )
 from f16sim.fmus.common.errors import InputError, ParameterError
-from f16sim.orchestrator import scenario
-from f16sim.orchestrator.master import simulate
-from f16sim.orchestrator.profiles import ScenarioError
-from f16sim.orchestrator.trim import FlightCondition, trim
+from f16sim.orchestrator.scenario import schema as scenario
+from f16sim.orchestrator.cosim.master import simulate
+from f16sim.orchestrator.scenario.profiles import ScenarioError
+from f16sim.orchestrator.analysis.trim import FlightCondition, trim
 from fmu_harness import FmuInstance, assert_parameter_refused, built_fmu, run_steps
 
 # Exact definitions (NIST SP 811): the foot, the pound (mass) and standard gravity; independent of
@@ -218,7 +218,7 @@ def test_pitch_stability_follows_the_tables_static_margin(cg_position):
     right half plane (the pitch divergence its flight control system must stabilise); with the CG at
     30 % MAC the stiffness is negative and every root is stable. A 1 s, 2 deg elevator pulse then
     dies out: 10 s later alpha is back within 0.5 deg of the trim (the slow phugoid remains)."""
-    from f16sim.orchestrator.linearize import linearize, modes
+    from f16sim.orchestrator.analysis.linearize import linearize, modes
 
     result = trim(FlightCondition(airspeed=150.0, altitude=3000.0), nasa_f16_aircraft(cg_position))
     stiffness = _pitch_stiffness(result.alpha, result.controls["elevator"], cg_position)

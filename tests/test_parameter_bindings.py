@@ -20,14 +20,14 @@ from fmu_harness import built_fmu, model_variables
 
 from f16sim.fmus.build import FMU_FOLDERS
 from f16sim.orchestrator import campaign
-from f16sim.orchestrator import scenario as scenarios
-from f16sim.orchestrator.master import StepFailure, simulate
-from f16sim.orchestrator.profiles import ScenarioError
+from f16sim.orchestrator.scenario import schema as scenarios
+from f16sim.orchestrator.cosim.master import StepFailure, simulate
+from f16sim.orchestrator.scenario.profiles import ScenarioError
 from f16sim.orchestrator.run import run_scenario
-from f16sim.orchestrator.ssp import export_ssp
-from f16sim.orchestrator.system import (BindingError, bound_parameters, f16_system,
+from f16sim.orchestrator.io.ssp import export_ssp
+from f16sim.orchestrator.cosim.system import (BindingError, bound_parameters, f16_system,
                                         resolved_parameters)
-from f16sim.orchestrator.trim import DEG, FlightCondition, trim
+from f16sim.orchestrator.analysis.trim import DEG, FlightCondition, trim
 
 FOOT = 0.3048  # m, exact (the international foot)
 NASA_SPAN = 30.0 * FOOT  # F16_aero.dml: referenceWingSpan bspan = 30 ft

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from f16sim.orchestrator import plots
+from f16sim.orchestrator.io import plots
 from f16sim.orchestrator.cli import main
 
 DT = 0.001

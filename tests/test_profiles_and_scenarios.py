@@ -5,8 +5,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from f16sim.orchestrator import scenario
-from f16sim.orchestrator.profiles import DEG, ScenarioError, build_profile
+from f16sim.orchestrator.scenario import schema as scenario
+from f16sim.orchestrator.scenario.profiles import DEG, ScenarioError, build_profile
 
 HERE = Path(".")
 

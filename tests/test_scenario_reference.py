@@ -6,13 +6,13 @@ import math
 import re
 
 import pytest
-from f16sim.orchestrator import scenario, scenario_reference
+from f16sim.orchestrator.scenario import schema as scenario, reference as scenario_reference
 
 
 def test_the_committed_reference_is_what_the_generator_writes():
     committed = scenario_reference.DOC.read_text()
     assert committed == scenario_reference.reference(), (
-        "docs/scenarios.md is stale: python -m f16sim.orchestrator.scenario_reference")
+        "docs/scenarios.md is stale: python -m f16sim.orchestrator.scenario.reference")
 
 
 def test_a_key_the_validation_accepts_without_a_description_fails_the_generation(monkeypatch):
@@ -52,7 +52,7 @@ def test_the_documented_defaults_are_what_an_empty_scenario_gets():
 
 
 def test_the_documented_initial_condition_and_trim_defaults_are_the_models():
-    from f16sim.orchestrator.trim import FlightCondition
+    from f16sim.orchestrator.analysis.trim import FlightCondition
 
     initial = documented("`[initial_condition]`")
     assert set(initial) == set(scenario.INITIAL_KEYS)

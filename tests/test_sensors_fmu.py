@@ -11,7 +11,7 @@ from f16sim.fmus.sensors.core import (
     accelerometer,
     gyroscope,
 )
-from f16sim.orchestrator.fmu_instance import FmuError
+from f16sim.orchestrator.cosim.fmu_instance import FmuError
 from fmpy import simulate_fmu
 from fmu_harness import (
     FmuInstance,

@@ -3,7 +3,7 @@
 The document's set-up in still air (scenario document-still-air: section 11 initial state and
 aircraft, base commands, no turbulence) is exported, shortened to 1 s (1000 steps of 1 ms, the
 test budget), flown by libcosim (libcosimpy, `from_ssp_file`) and by fmpy's SSP
-master in child processes (orchestrator/ssp_hosts.py), and compared with orchestrator.master in
+master in child processes (orchestrator/io/ssp_hosts.py), and compared with orchestrator.master in
 the same scheme: both tools step Jacobi. Where the tools and our master do exactly the same
 arithmetic the comparison is bit for bit; where they initialise differently (stated per test) the
 tolerance is derived from that one difference.
@@ -22,10 +22,10 @@ import pytest
 from fmu_harness import built_fmu, model_variables
 
 from f16sim.fmus.build import FMU_FOLDERS
-from f16sim.orchestrator import scenario as scenarios
-from f16sim.orchestrator.master import simulate
-from f16sim.orchestrator.ssp import ExportError, export_ssp
-from f16sim.orchestrator.system import COMMANDS
+from f16sim.orchestrator.scenario import schema as scenarios
+from f16sim.orchestrator.cosim.master import simulate
+from f16sim.orchestrator.io.ssp import ExportError, export_ssp
+from f16sim.orchestrator.cosim.system import COMMANDS
 
 STEPS = 1000
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -62,7 +62,7 @@ def master_runs(document):
 
 def _fly(tool: str, archive, tmp_path) -> dict[str, np.ndarray]:
     out = tmp_path / f"{tool}.npz"
-    proc = subprocess.run([sys.executable, "-m", "f16sim.orchestrator.ssp_hosts", tool, str(archive),
+    proc = subprocess.run([sys.executable, "-m", "f16sim.orchestrator.io.ssp_hosts", tool, str(archive),
                            str(STEPS), str(out)], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr[-3000:]
     with np.load(out) as data:
@@ -205,7 +205,7 @@ def test_fmpy_applies_the_archive_s_boolean_parameters(tmp_path):
         built_fmu(name)
     archive = export_ssp(tmp_path / "document.ssp", sc, build_dir=built_fmu("Actuators").parent)
     out = tmp_path / "fmpy.npz"
-    proc = subprocess.run([sys.executable, "-m", "f16sim.orchestrator.ssp_hosts", "fmpy", str(archive),
+    proc = subprocess.run([sys.executable, "-m", "f16sim.orchestrator.io.ssp_hosts", "fmpy", str(archive),
                            str(steps), str(out)], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr[-3000:]
     with np.load(out) as data:

@@ -13,7 +13,7 @@ import pytest
 from fmu_harness import build_python_fmu, built_fmu
 
 from f16sim.orchestrator import testing
-from f16sim.orchestrator.profiles import ScenarioError
+from f16sim.orchestrator.scenario.profiles import ScenarioError
 
 DEG = math.pi / 180
 

@@ -1,4 +1,4 @@
-"""Trim (orchestrator/trim.py): equilibria against closed forms, infeasible conditions refused by
+"""Trim (orchestrator/analysis/trim.py): equilibria against closed forms, infeasible conditions refused by
 name, trimmed starts that hold (airframe core and the co-simulation master), scenario and CLI."""
 from __future__ import annotations
 
@@ -10,11 +10,11 @@ import pytest
 from f16sim.fmus.airframe.aircraft_data import F16_DOCUMENT as AC
 from f16sim.fmus.airframe.aircraft_data import STANDARD_GRAVITY as G
 from f16sim.fmus.airframe.core import AirframeModel
-from f16sim.orchestrator import scenario
+from f16sim.orchestrator.scenario import schema as scenario
 from f16sim.orchestrator.cli import main
-from f16sim.orchestrator.master import simulate
-from f16sim.orchestrator.profiles import ScenarioError
-from f16sim.orchestrator.trim import (DEG, RESIDUAL_TOLERANCE, FlightCondition, TrimError, air_at,
+from f16sim.orchestrator.cosim.master import simulate
+from f16sim.orchestrator.scenario.profiles import ScenarioError
+from f16sim.orchestrator.analysis.trim import (DEG, RESIDUAL_TOLERANCE, FlightCondition, TrimError, air_at,
                                       trim)
 from scipy.optimize import brentq
 

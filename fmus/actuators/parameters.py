@@ -2,7 +2,7 @@
 to the six `ChannelParameters`, the delay model and the initial positions.
 
 The FMU facade (fmu.py) calls `actuators_from_parameters` with its parameter values at
-initialisation; the trim (orchestrator/trim.py, through a scenario's values) and the
+initialisation; the trim (orchestrator/analysis/trim.py, through a scenario's values) and the
 linearisation take their limits and gains from `actuator_channels_from_parameters`. A parameter
 left out takes its FMU default (`PARAMETER_DEFAULTS`: Table 1 and the switches the facade
 declares).

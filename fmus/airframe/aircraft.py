@@ -44,7 +44,7 @@ class Aircraft:
     engine_z: float
     nozzle_loss: float  # zeta_f of eqs 74-76 (-)
     wing_span: float  # b, the reference span of the aerodynamic data (m); the Environment's gust
-    #                   filters take the same b (orchestrator/system.py, the wingspan binding)
+    #                   filters take the same b (orchestrator/cosim/system.py, the wingspan binding)
     aerodynamics: AerodynamicLoads
     engine: EngineThrust
     uses_throttle: bool  # True: the engine thrust comes from the throttle input, not the thrust input

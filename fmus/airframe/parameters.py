@@ -3,8 +3,8 @@ an `Aircraft`, an `InitialCondition`, gravity and the RK4 step.
 
 The FMU facade (fmu.py) calls `airframe_from_parameters` with its parameter values at
 initialisation; every in-process tool calls the same function with a scenario's values (trim,
-scenario validation: orchestrator/scenario.py), and the system description's wingspan binding
-calls `wing_span_from_parameters` (orchestrator/system.py). A parameter left out takes its FMU
+scenario validation: orchestrator/scenario/schema.py), and the system description's wingspan binding
+calls `wing_span_from_parameters` (orchestrator/cosim/system.py). A parameter left out takes its FMU
 default (`PARAMETER_DEFAULTS`, the start values the facade declares), so a scenario's few
 overrides give the aircraft the FMU would build.
 """

@@ -1,7 +1,7 @@
 """Example flight-control law: pitch SAS with pitch-attitude hold, roll damper with bank-angle
 hold, washed-out yaw damper. Pure Python, explicit state, no FMI imports.
 
-Sign conventions are those of the airframe (orchestrator/linearize.py B matrix at 200 m/s, 1000 m):
+Sign conventions are those of the airframe (orchestrator/analysis/linearize.py B matrix at 200 m/s, 1000 m):
 a positive elevator pitches nose down (dq/dt per rad elevator < 0), a positive aileron rolls right
 (dp/dt > 0), a positive rudder yaws left (dr/dt < 0). Hence, with errors e = measured - reference:
 

@@ -6,7 +6,7 @@ Variables:
 - outputs <c>_cmd (rad; thrust N): the actuator commands; pitch_attitude_reference,
           bank_angle_reference (rad): the references held
 - parameters: the gains of core.Gains (README.md)
-Every input is required: a system that leaves one unconnected is refused (orchestrator/system.py).
+Every input is required: a system that leaves one unconnected is refused (orchestrator/cosim/system.py).
 """
 from __future__ import annotations
 

@@ -28,7 +28,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..fmus.build import FMU_FOLDERS
+from ...fmus.build import FMU_FOLDERS
 from .fmu_instance import FmuError, FmuInstance
 from .system import COMMANDS, BindingError, SystemDescription, bound_parameters
 
@@ -201,7 +201,7 @@ class RunResult:
     wall_time: float
     steps: int
     # Per component, every parameter value it holds after initialisation: its own default, or the
-    # value the system description, the caller or a binding gave it (orchestrator/system.py),
+    # value the system description, the caller or a binding gave it (orchestrator/cosim/system.py),
     # read back from the component. run.json.
     parameters: dict[str, dict] = field(default_factory=dict)
 

@@ -1,6 +1,6 @@
-"""SSP 1.0 export: the system description (orchestrator/system.py) as a System Structure Package.
+"""SSP 1.0 export: the system description (orchestrator/cosim/system.py) as a System Structure Package.
 
-    from f16sim.orchestrator.ssp import export_ssp
+    from f16sim.orchestrator.io.ssp import export_ssp
     export_ssp("f16.ssp", scenario.load("document"))        (or: f16sim export-ssp [SCENARIO] -o f16.ssp)
 
 The archive holds
@@ -33,9 +33,9 @@ from xml.etree.ElementTree import Element, SubElement, indent, tostring
 
 from fmpy import read_model_description
 
-from ..fmus.build import DEFAULT_BUILD_DIR, build_fmu
-from ..fmus.common.units import BASE_UNIT_EXPONENTS
-from .system import COMMANDS, BindingError, SystemDescription, bound_parameters
+from ...fmus.build import DEFAULT_BUILD_DIR, build_fmu
+from ...fmus.common.units import BASE_UNIT_EXPONENTS
+from ..cosim.system import COMMANDS, BindingError, SystemDescription, bound_parameters
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"

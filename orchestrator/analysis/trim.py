@@ -43,12 +43,12 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..fmus.actuators.core import TABLE_1, ChannelParameters
-from ..fmus.airframe.aircraft import Aircraft, document_aircraft
-from ..fmus.airframe.aircraft_data import F16_DOCUMENT, STANDARD_GRAVITY, AircraftData
-from ..fmus.airframe.core import (DEFAULT_INPUTS, EARTH_RADIUS, INPUT_NAMES, OUTPUT_NAMES,
+from ...fmus.actuators.core import TABLE_1, ChannelParameters
+from ...fmus.airframe.aircraft import Aircraft, document_aircraft
+from ...fmus.airframe.aircraft_data import F16_DOCUMENT, STANDARD_GRAVITY, AircraftData
+from ...fmus.airframe.core import (DEFAULT_INPUTS, EARTH_RADIUS, INPUT_NAMES, OUTPUT_NAMES,
                                   AirframeModel, InitialCondition)
-from ..fmus.environment.atmosphere import MAX_ALTITUDE, MIN_ALTITUDE, isa
+from ...fmus.environment.atmosphere import MAX_ALTITUDE, MIN_ALTITUDE, isa
 
 DEG = math.pi / 180.0
 CONTROL_NAMES = tuple(p.name for p in TABLE_1)  # aileron, elevator, rudder, nozzle_yaw, nozzle_pitch, thrust

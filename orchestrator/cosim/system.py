@@ -154,7 +154,7 @@ def resolved_parameters(system: SystemDescription,
 
 @lru_cache(maxsize=None)
 def _facade_parameter_defaults(model: str) -> tuple[tuple[str, object], ...]:
-    from ..fmus.build import FMU_FOLDERS
+    from ...fmus.build import FMU_FOLDERS
 
     if model not in FMU_FOLDERS:
         raise InterfaceError(f"{model!r}: not an FMU of this suite ({', '.join(FMU_FOLDERS)})")
@@ -172,14 +172,14 @@ def _facade(model: str):
     """The pythonfmu facade class of a suite FMU (fmus/<folder>/fmu.py)."""
     import importlib
 
-    from ..fmus.build import FMU_FOLDERS
+    from ...fmus.build import FMU_FOLDERS
 
     return getattr(importlib.import_module(f"f16sim.fmus.{FMU_FOLDERS[model]}.fmu"), model)
 
 
 def aircraft_wing_span(airframe_parameters: Mapping[str, object]) -> float:
     """The wingspan binding's derivation: b (m) of the aircraft the Airframe parameters select."""
-    from ..fmus.airframe.parameters import wing_span_from_parameters
+    from ...fmus.airframe.parameters import wing_span_from_parameters
 
     return wing_span_from_parameters(airframe_parameters)
 
@@ -242,7 +242,7 @@ def interface_of(model: str, fmu_path=None) -> dict[str, Port]:
         md = read_model_description(str(fmu_path))
         return {v.name: Port(v.causality, (v.declaredType.unit if v.declaredType is not None and v.unit is None
                                            else v.unit) or "") for v in md.modelVariables}
-    from ..fmus.build import FMU_FOLDERS
+    from ...fmus.build import FMU_FOLDERS
 
     if model not in FMU_FOLDERS:
         raise InterfaceError(f"controller model {model!r}: not an FMU of this suite "

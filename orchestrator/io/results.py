@@ -4,7 +4,7 @@
         timeseries.csv    header row of signal names, second row of units, then samples
         timeseries.mat    one variable per signal (dots become double underscores) plus `time`
         run.json          resolved scenario, seeds, FMU digests and versions, stop reason, wall time
-        *.png             the plots (orchestrator/plots.py)
+        *.png             the plots (orchestrator/io/plots.py)
 
 `--out` to an existing folder: an empty one is used; a previous run folder of the same scenario
 is replaced whole (its data and plots removed first, so no old plot stays beside new data);
@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 from scipy.io import savemat
 
-from .master import RunResult
+from ..cosim.master import RunResult
 
 
 RUN_FILES = ("timeseries.csv", "timeseries.mat", "run.json")

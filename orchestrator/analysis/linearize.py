@@ -41,9 +41,9 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..fmus.actuators.core import PADE, TABLE_1, linear_model
-from ..fmus.sensors.core import ACCELEROMETER, GYROSCOPE
-from ..fmus.airframe.core import (DEFAULT_INPUTS, INPUT_NAMES, OUTPUT_NAMES, AirframeModel,
+from ...fmus.actuators.core import PADE, TABLE_1, linear_model
+from ...fmus.sensors.core import ACCELEROMETER, GYROSCOPE
+from ...fmus.airframe.core import (DEFAULT_INPUTS, INPUT_NAMES, OUTPUT_NAMES, AirframeModel,
                                   quaternion_from_euler)
 from .trim import CONTROL_NAMES, TrimResult, air_at
 

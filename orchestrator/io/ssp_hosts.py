@@ -1,6 +1,6 @@
 """Fly an exported SSP archive with a third-party master: libcosim (libcosimpy) or fmpy's SSP master.
 
-    python -m f16sim.orchestrator.ssp_hosts {libcosim,fmpy} ARCHIVE.ssp STEPS OUT.npz [--no-record]
+    python -m f16sim.orchestrator.io.ssp_hosts {libcosim,fmpy} ARCHIVE.ssp STEPS OUT.npz [--no-record]
 
 Writes OUT.npz: `time` (the end of each step, s), one array per "Component.variable" Real output,
 and `wall_time` (s, the stepping loop only). --no-record (libcosim only; fmpy's master always

@@ -1,7 +1,7 @@
 """Scenarios: TOML files that say what to fly. Validated completely before anything runs.
 Every key with its unit, default and allowed values: docs/scenarios.md, generated from KEYS,
 INITIAL_KEYS, TRIM_KEYS, the profiles' and campaigns' keys and the FMUs' parameters
-(python -m f16sim.orchestrator.scenario_reference). A scenario with every table:
+(python -m f16sim.orchestrator.scenario.reference). A scenario with every table:
 
     name = "elevator-doublet"
     description = "2 deg elevator doublet from the document set-up"
@@ -18,7 +18,7 @@ INITIAL_KEYS, TRIM_KEYS, the profiles' and campaigns' keys and the FMUs' paramet
     alpha_deg = 2.8648
     altitude = 10.0                  # m (z_D = -altitude)
 
-    # or, instead of the table: start in equilibrium (orchestrator/trim.py, docs/trim.md)
+    # or, instead of the table: start in equilibrium (orchestrator/analysis/trim.py, docs/trim.md)
     initial_condition = "trim"       # base_commands then defaults to "trim": the trim positions
     [trim]
     airspeed = 200.0                 # m/s
@@ -82,14 +82,14 @@ from importlib.resources import files
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..fmus.airframe.core import EARTH_RADIUS, InitialCondition, document_scenario_commands
-from ..fmus.build import FMU_FOLDERS
-from .master import SCHEMES, StopCondition
+from ...fmus.airframe.core import EARTH_RADIUS, InitialCondition, document_scenario_commands
+from ...fmus.build import FMU_FOLDERS
+from ..cosim.master import SCHEMES, StopCondition
 from .profiles import DEG, Profile, ScenarioError, build_profile, split_unit
-from .system import ACTUATOR_CHANNELS, COMMAND_CHANNELS, COMMAND_UNITS, SystemDescription, f16_system
+from ..cosim.system import ACTUATOR_CHANNELS, COMMAND_CHANNELS, COMMAND_UNITS, SystemDescription, f16_system
 
 if TYPE_CHECKING:
-    from .campaign import CampaignSpec
+    from ..campaign import CampaignSpec
 
 # The bundled scenarios: the repository's scenarios/ folder, installed as package data.
 SCENARIO_DIR = Path(str(files("f16sim.scenarios")))
@@ -99,7 +99,7 @@ SCENARIO_DIR = Path(str(files("f16sim.scenarios")))
 @dataclass(frozen=True)
 class Key:
     """A scenario key as users write it (docs/scenarios.md is generated from these tables:
-    python -m f16sim.orchestrator.scenario_reference)."""
+    python -m f16sim.orchestrator.scenario.reference)."""
 
     unit: str  # "-" for none
     default: object  # the value when the key is absent; None: none (required, or off)
@@ -316,7 +316,7 @@ def from_dict(data: dict, base_dir: Path = Path("."), default_name: str = "scena
         parameters[component][name] = _parameter_value(where, v, value)
 
     if "aircraft" in data:
-        from ..fmus.airframe.data_sets import DATA_SETS
+        from ...fmus.airframe.data_sets import DATA_SETS
         if data["aircraft"] not in DATA_SETS:
             raise ScenarioError(f"aircraft = {data['aircraft']!r}: expected one of {', '.join(DATA_SETS)}")
         set_parameter("Airframe", "aircraft", data["aircraft"], "aircraft")
@@ -398,7 +398,7 @@ def from_dict(data: dict, base_dir: Path = Path("."), default_name: str = "scena
 
     campaign = None
     if "campaign" in data or "dispersions" in data:
-        from .campaign import campaign_spec
+        from ..campaign import campaign_spec
 
         campaign = campaign_spec(_table("campaign", data.get("campaign", {})),
                                  _table("dispersions", data.get("dispersions", {})), variables, signals)
@@ -426,7 +426,7 @@ def _refuse_bound(system: SystemDescription, component: str, name: str, where: s
 def _check_aircraft_parameters(airframe: dict, campaign) -> None:
     """Refuse Airframe parameters (set or dispersed) that the chosen aircraft does not use: NASA's
     F-16 takes its mass, inertia and aerodynamics from its files, the document's has no CG input."""
-    from ..fmus.airframe.data_sets import unused_parameters
+    from ...fmus.airframe.data_sets import unused_parameters
 
     aircraft = airframe.get("aircraft", "document")
     unused = unused_parameters(aircraft)
@@ -443,8 +443,8 @@ def _check_aircraft_parameters(airframe: dict, campaign) -> None:
 
 
 def _with_controller(table, system: SystemDescription) -> SystemDescription:
-    """The system with the [controller] table's FMU plugged in (validated: orchestrator/system.py)."""
-    from .system import InterfaceError, example_controller_mapping, with_controller
+    """The system with the [controller] table's FMU plugged in (validated: orchestrator/cosim/system.py)."""
+    from ..cosim.system import InterfaceError, example_controller_mapping, with_controller
 
     if not isinstance(table, dict):
         raise ScenarioError(f"controller = {table!r}: expected a table with model, inputs, outputs")
@@ -474,10 +474,10 @@ def _trim(table, parameters: dict[str, dict], set_parameter) -> dict[str, float]
     aircraft, gravity, the actuators' limits and gains: the models the FMUs will build from the
     same values); set the Airframe's initial state and the Actuators' initial positions to it;
     return the commands that hold it (SI)."""
-    from ..fmus.actuators.parameters import actuator_channels_from_parameters
-    from ..fmus.airframe.parameters import airframe_from_parameters
-    from ..fmus.common.errors import ParameterError
-    from .trim import FlightCondition, TrimError, trim
+    from ...fmus.actuators.parameters import actuator_channels_from_parameters
+    from ...fmus.airframe.parameters import airframe_from_parameters
+    from ...fmus.common.errors import ParameterError
+    from ..analysis.trim import FlightCondition, TrimError, trim
 
     if not isinstance(table, dict):
         raise ScenarioError('initial_condition = "trim": expected a [trim] table with airspeed and altitude')
@@ -521,7 +521,7 @@ def _commands(data: dict, base_dir: Path, airframe_parameters: dict,
     elif base_kind == "document":
         ic = InitialCondition(**{f.removeprefix("initial_"): v for f, v in airframe_parameters.items()
                                  if f.startswith("initial_")})
-        from ..fmus.environment.atmosphere import isa
+        from ...fmus.environment.atmosphere import isa
         h = -ic.z_D
         base = document_scenario_commands(isa(EARTH_RADIUS * h / (EARTH_RADIUS + h)).density, initial=ic)
         base["throttle"] = 0.0  # the document's engine is the thrust channel

@@ -1,0 +1,1 @@
+"""Questions asked of the physics cores directly, without FMI: trim and linearisation."""

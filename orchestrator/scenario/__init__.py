@@ -1,0 +1,1 @@
+"""What to fly: scenario files (schema), command profiles (profiles), the scenario reference."""
