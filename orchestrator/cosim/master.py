@@ -29,7 +29,6 @@ from typing import Callable
 import numpy as np
 
 from ...fmus.build import FMU_FOLDERS
-from .fmu_instance import FmuError, FmuInstance
 from .system import COMMANDS, BindingError, SystemDescription, bound_parameters
 
 SCHEMES = ("gauss-seidel", "jacobi")
@@ -49,6 +48,10 @@ class FmiComponent:
     """An FMU through fmpy's raw FMI functions, with value-reference arrays built once."""
 
     def __init__(self, name: str, fmu_path: Path):
+        # fmpy is imported with the first FMU, not with this module: a scenario's validation reads
+        # SCHEMES and StopCondition here and loads no FMU (tests/test_profiles_and_scenarios.py).
+        from .fmu_instance import FmuInstance
+
         self.name = name
         self.instance = FmuInstance(fmu_path, instance_name=name)
         self.variables = self.instance.variables
@@ -63,6 +66,8 @@ class FmiComponent:
                 for name, value in zip(names, self.instance.get(*names))}
 
     def initialize(self, parameters: dict, inputs: dict, start_time: float) -> None:
+        from .fmu_instance import FmuError
+
         try:
             self.instance.initialize(parameters, inputs, start_time)
         except FmuError as exc:
