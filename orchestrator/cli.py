@@ -45,7 +45,7 @@ SUMMARY_SIGNALS = [  # (signal, label, to display, unit)
 
 def _run(args) -> int:
     from .cosim.master import StepFailure
-    from .scenario.profiles import ScenarioError
+    from .scenario.values import ScenarioError
     from .io.results import OutputFolderError
     from .run import ProgressBar, run_scenario
 
@@ -192,7 +192,7 @@ def _trim(args) -> int:
 
 def _export_ssp(args) -> int:
     from .scenario import schema as scenarios
-    from .scenario.profiles import ScenarioError
+    from .scenario.values import ScenarioError
     from .io.ssp import ExportError, export_ssp
 
     try:
@@ -208,7 +208,7 @@ def _export_ssp(args) -> int:
 
 def _campaign(args) -> int:
     from .campaign import SchedulerError, run_campaign, summary
-    from .scenario.profiles import ScenarioError
+    from .scenario.values import ScenarioError
     from .run import ProgressBar
 
     bar = ProgressBar(f"{args.scenario}", force=args.progress)

@@ -5,24 +5,18 @@
 """
 from __future__ import annotations
 
-import platform
 import sys
 import time
 from datetime import datetime, timezone
-from importlib.metadata import version
 from pathlib import Path
 from typing import Callable
 
 from ..fmus.build import DEFAULT_BUILD_DIR, build_fmu, recorded_digest, source_digest
-from .scenario import schema as scenarios
-from .cosim.master import RunResult, simulate
+from .cosim.master import RunResult
 from .io.plots import write_plots
 from .io.results import prepare_run_folder, write_run
-
-
-def _versions() -> dict[str, str]:
-    return {"f16sim": version("f16sim"), "pythonfmu": version("pythonfmu"), "fmpy": version("fmpy"),
-            "numpy": version("numpy"), "scipy": version("scipy"), "python": platform.python_version()}
+from .provenance import machine, versions
+from .scenario import schema as scenarios
 
 
 def run_scenario(which: str | Path | scenarios.Scenario, out: Path | None = None,
@@ -45,10 +39,7 @@ def run_scenario(which: str | Path | scenarios.Scenario, out: Path | None = None
     prepare_run_folder(folder, sc.name)
     try:
         fmu_paths, digests, libraries = _built_fmus(sc, mode, build_dir, log)
-        result = simulate(sc.system, fmu_paths, duration=sc.duration, step=sc.step,
-                          commands={c: p for c, p in sc.commands.items()}, parameters=sc.parameters,
-                          record=sc.signals, decimation=sc.decimation, stop_conditions=sc.stop_conditions,
-                          stop_on_nan=sc.stop_on_nan, mode=mode, scheme=sc.scheme, progress=progress)
+        result = sc.simulate(fmu_paths, mode=mode, progress=progress)
     except BaseException:  # a build that failed, a run refused before its first step (StepFailure)
         if not any(folder.iterdir()):
             folder.rmdir()  # nothing was recorded: leave no empty run folder behind
@@ -61,8 +52,8 @@ def run_scenario(which: str | Path | scenarios.Scenario, out: Path | None = None
             "parameters": result.parameters,  # every value each FMU received (system.py, bindings)
             "seeds": {f"{c}.{k}": v for c, ps in sc.parameters.items() for k, v in ps.items()
                       if "seed" in k},
-            "fmu_source_digests": digests, "fmu_export_libraries": libraries, "versions": _versions(),
-            "machine": f"{platform.machine()} {platform.system()}, {platform.node()}"}
+            "fmu_source_digests": digests, "fmu_export_libraries": libraries, "versions": versions(),
+            "machine": machine()}
     write_run(folder, result, info)
     if plots:
         write_plots(folder, result.time, result.signals, result.units, title=sc.name,

@@ -1,6 +1,8 @@
 """Command profiles against their closed forms; scenario validation refuses bad input up front."""
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -69,6 +71,29 @@ def test_every_bundled_scenario_loads():
     for name in names:
         sc = scenario.load(name)
         assert sc.duration > 0 and set(sc.commands) == set(scenario.COMMAND_CHANNELS)
+
+
+def test_validating_a_scenario_loads_neither_fmpy_nor_the_campaign_engine():
+    """Validation reads the FMUs' facade classes, never a built FMU: fmpy (the FMI host) stays
+    unloaded, and so do Dask and orchestrator/campaign/ (the campaign depends on the scenario,
+    not the other way round), even for the campaign, trim and controller scenarios. In a fresh
+    interpreter, since this one has loaded them for other tests."""
+    code = """if True:
+        import sys
+        from f16sim.orchestrator.scenario import schema
+        names = schema.bundled()
+        for name in names:
+            schema.load(name)
+        print(",".join(names))
+        print(",".join(sorted(m for m in sys.modules if m.split(".")[0] in ("fmpy", "dask", "distributed")
+                              or m.startswith("f16sim.orchestrator.campaign"))))
+    """
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    names, loaded = out.stdout.splitlines()
+    bundled = set(names.split(","))
+    assert {"monte-carlo-elevator-doublet", "trimmed-level", "closed-loop-turbulence"} <= bundled
+    assert loaded == "", f"validation imported {loaded}"
 
 
 def test_document_scenario_holds_alpha_with_the_documented_elevator():

@@ -31,6 +31,8 @@ from typing import Callable
 
 import numpy as np
 
+from .values import ScenarioError, number
+
 DEG = math.pi / 180.0
 
 # Key suffix -> factor to SI and the SI unit.
@@ -71,10 +73,6 @@ PROFILE_KEY_MEANINGS = {  # key -> (unit, meaning), for docs/scenarios.md; "key"
 }
 
 
-class ScenarioError(ValueError):
-    """A scenario that cannot run: the message names the key, the value and what is allowed."""
-
-
 def split_unit(key: str) -> tuple[str, float, str]:
     """'elevator_deg' -> ('elevator', DEG, 'rad')."""
     base, _, suffix = key.rpartition("_")
@@ -83,13 +81,6 @@ def split_unit(key: str) -> tuple[str, float, str]:
                             f"{', '.join('_' + s for s in UNIT_SUFFIXES)} (e.g. elevator_deg, thrust_kN)")
     factor, si = UNIT_SUFFIXES[suffix]
     return base, factor, si
-
-
-def _number(where: str, spec: dict, key: str, default: float | None = None) -> float:
-    value = spec.get(key, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ScenarioError(f"{where}.{key} = {value!r}: expected a finite number")
-    return float(value)
 
 
 def _window(t: float, start: float, segments: list[tuple[float, float]]) -> float:
@@ -138,8 +129,8 @@ def build_profile(key: str, spec: dict, base_dir: Path, base_value: float = 0.0)
             raise ScenarioError(f"{where}: type {kind!r} needs the key {k!r}")
 
     offset_spec = spec.get("offset", "trim")
-    offset = base_value if offset_spec == "trim" else _number(where, spec, "offset") * factor
-    num = lambda k, d=None: _number(where, spec, k, d)  # noqa: E731
+    offset = base_value if offset_spec == "trim" else number(f"{where}.offset", spec["offset"]) * factor
+    num = lambda k, d=None: number(f"{where}.{k}", spec.get(k, d))  # noqa: E731
 
     if kind == "constant":
         value = num("value") * factor

@@ -80,116 +80,20 @@ import tomllib
 from dataclasses import dataclass, field
 from importlib.resources import files
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from ...fmus.airframe.core import EARTH_RADIUS, InitialCondition, document_scenario_commands
 from ...fmus.build import FMU_FOLDERS
-from ..cosim.master import SCHEMES, StopCondition
-from .profiles import DEG, Profile, ScenarioError, build_profile, split_unit
+from ..cosim.master import SCHEMES, RunResult, StopCondition, simulate
 from ..cosim.system import ACTUATOR_CHANNELS, COMMAND_CHANNELS, COMMAND_UNITS, SystemDescription, f16_system
-
-if TYPE_CHECKING:
-    from ..campaign import CampaignSpec
+from .campaign_spec import CampaignSpec, campaign_spec
+from .keys import (CONTROLLER_KEYS, GROUND_ALTITUDE, INITIAL_KEYS, KEYS, RECORDING_KEYS, STOP_KEYS,  # noqa: F401
+                   TOP_KEYS, TRIM_KEYS, TURBULENCE_LEVELS)  # reference.py reads them from here
+from .profiles import DEG, Profile, build_profile, split_unit
+from .values import (ScenarioError, check_keys, number, output_name, parameter_value, parameter_variable,
+                     table)
 
 # The bundled scenarios: the repository's scenarios/ folder, installed as package data.
 SCENARIO_DIR = Path(str(files("f16sim.scenarios")))
-
-
-
-@dataclass(frozen=True)
-class Key:
-    """A scenario key as users write it (docs/scenarios.md is generated from these tables:
-    python -m f16sim.orchestrator.scenario.reference)."""
-
-    unit: str  # "-" for none
-    default: object  # the value when the key is absent; None: none (required, or off)
-    allowed: str
-    meaning: str
-
-
-# The top level and the tables whose keys are not FMU parameters. Nested tables by dotted name.
-KEYS: dict[str, Key] = {
-    "name": Key("-", None, "a string", "the scenario's name, in run folders and plot titles "
-                "(default: the file's name without .toml)"),
-    "description": Key("-", "", "a string", "what it flies and why; `f16sim list-scenarios` shows it"),
-    "duration": Key("s", 50.0, "> 0, a whole number of steps", "simulated time"),
-    "step": Key("s", 1e-3, "(0, 1]", "communication step: every FMU advances this much per master step"),
-    "scheme": Key("-", "gauss-seidel", " or ".join(f'"{s}"' for s in SCHEMES),
-                  "coupling: each component reads the outputs its predecessors produced this step "
-                  "(Gauss-Seidel) or all read last step's (Jacobi); docs/master.md"),
-    "base_commands": Key("-", "document", '"document", "zero" or "trim"',
-                         'the constant commands the [commands] profiles add to: "document" holds the '
-                         'initial alpha in pitch-moment balance with thrust = drag (document aircraft '
-                         'only); "zero": surfaces 0, thrust at its lower limit; "trim" (the default '
-                         'with initial_condition = "trim"): the trim positions'),
-    "aircraft": Key("-", "document", '"document" or "nasa_f16"',
-                    "the Airframe's data set: the document's linear aerodynamics, or NASA's DaveML "
-                    "F-16 (its engine takes [commands.throttle_pct]); docs/aircraft-data.md"),
-    "initial_condition": Key("-", None, '"trim" or a table (below)',
-                             "the airframe's initial state; absent: the Airframe's defaults"),
-    "trim": Key("-", None, 'a table (below), with initial_condition = "trim"',
-                "the flight condition to start in equilibrium at"),
-    "commands": Key("-", None, "tables `[commands.<channel>_<unit>]` (below)", "open-loop command profiles"),
-    "turbulence": Key("-", None, "level and Environment parameters (below)", "atmosphere and turbulence"),
-    "sensors": Key("-", None, "Sensors parameters (below)", "the IMU's errors and seeds"),
-    "parameters": Key("-", None, "tables `[parameters.<Component>]` of its parameters (below)",
-                      "any FMU parameter by its variable name, SI units"),
-    "recording": Key("-", None, "a table (below)", "what the run records"),
-    "stop": Key("-", None, "a table (below)", "when the run stops before its duration"),
-    "controller": Key("-", None, "a table (below)", "a flight-control FMU between sensors and actuators"),
-    "campaign": Key("-", None, "a table (below)", "a Monte Carlo campaign: `f16sim campaign`, docs/campaign.md"),
-    "dispersions": Key("-", None, "tables `[dispersions.<Component>]` (below)",
-                       "per run, parameters drawn from distributions"),
-    "recording.decimation": Key("-", 1, "an integer >= 1", "keep every n-th step"),
-    "recording.signals": Key("-", None, 'a list of "Component.output" names',
-                             "the signals recorded (absent: every output of every component)"),
-    "stop.ground": Key("-", True, "true or false", "stop when the altitude goes below 0 m (there is no "
-                       "ground model)"),
-    "stop.nan": Key("-", True, "true or false", "stop at the first NaN or infinite output"),
-    "stop.alpha_max_deg": Key("deg", None, "(0, 180]", "stop when |alpha| exceeds it (absent: no limit)"),
-    "stop.load_factor_max": Key("-", None, "> 0", "stop when |load factor| exceeds it (absent: no limit)"),
-    "controller.model": Key("-", "Controller", "an FMU of the suite (fmus/build.py)", "the control law's FMU"),
-    "controller.name": Key("-", "Controller", "a string", "its instance name, in the recorded signal names"),
-    "controller.inputs": Key("-", None, 'a table input = "Component.output"',
-                             "what each controller input reads (default for model = \"Controller\": "
-                             "the example's wiring, docs/master.md)"),
-    "controller.outputs": Key("-", None, 'a table output = "Component.input"',
-                              "the input each controller output drives (default as for inputs)"),
-    "controller.parameters": Key("-", None, "the controller's parameters (below)",
-                                 "its parameters by name, SI"),
-}
-
-
-def _keys_of(table: str) -> set[str]:
-    return {k.partition(".")[2] for k in KEYS if k.startswith(f"{table}.")}
-
-
-TOP_KEYS = {k for k in KEYS if "." not in k}
-CONTROLLER_KEYS = _keys_of("controller")
-RECORDING_KEYS = _keys_of("recording")
-STOP_KEYS = _keys_of("stop")
-INITIAL_KEYS = {  # key -> (Airframe parameter, factor to SI); units and defaults are the parameter's
-    "airspeed": ("initial_airspeed", 1.0), "alpha_deg": ("initial_alpha", DEG),
-    "beta_deg": ("initial_beta", DEG), "p_deg_s": ("initial_p", DEG), "q_deg_s": ("initial_q", DEG),
-    "r_deg_s": ("initial_r", DEG), "phi_deg": ("initial_phi", DEG), "theta_deg": ("initial_theta", DEG),
-    "psi_deg": ("initial_psi", DEG), "north": ("initial_x_N", 1.0), "east": ("initial_y_E", 1.0),
-    "altitude": ("initial_z_D", -1.0),
-}
-TRIM_KEYS = {  # key -> (FlightCondition field, factor to SI, unit, meaning); defaults: the field's
-    "airspeed": ("airspeed", 1.0, "m/s", "true airspeed V (required)"),
-    "altitude": ("altitude", 1.0, "m", "geometric altitude h (required)"),
-    "flight_path_angle_deg": ("flight_path_angle", DEG, "deg", "flight-path angle gamma, climb > 0"),
-    "turn_rate_deg_s": ("turn_rate", DEG, "deg/s", "steady coordinated turn rate, right > 0"),
-    "sideslip_deg": ("sideslip", DEG, "deg", "a steady sideslip instead of a coordinated flight "
-                     "(absent: coordinated, no lateral specific force)"),
-    "heading_deg": ("heading", DEG, "deg", "heading psi at t = 0"),
-    "nozzle_pitch_deg": ("nozzle_pitch", DEG, "deg", "fixed nozzle pitch deflection"),
-    "nozzle_yaw_deg": ("nozzle_yaw", DEG, "deg", "fixed nozzle yaw deflection"),
-    "alpha_max_deg": ("alpha_max", DEG, "deg", "the bound on |alpha| the trim searches within"),
-}
-TURBULENCE_LEVELS = {"none": 0, "light": 1, "moderate": 2, "severe": 3}
-# The lowest altitude a run may start at (m): the ground stop ends a run below it after one step.
-GROUND_ALTITUDE = 0.0
 
 
 @dataclass
@@ -207,13 +111,24 @@ class Scenario:
     stop_conditions: list[StopCondition]
     stop_on_nan: bool
     source: dict = field(default_factory=dict)  # the TOML as read, for the run record
-    campaign: "CampaignSpec | None" = None  # [campaign] and [dispersions] (orchestrator/campaign.py)
+    campaign: CampaignSpec | None = None  # [campaign] and [dispersions] (campaign_spec.py)
 
     def resolved(self) -> dict:
         """What the run record stores: the scenario as read and the parameter values it set."""
         return {"name": self.name, "description": self.description, "duration_s": self.duration,
                 "step_s": self.step, "scheme": self.scheme, "parameters": self.parameters,
                 "decimation": self.decimation, "source": self.source}
+
+    def simulate(self, fmu_paths: dict[str, Path] | None, *, parameters: dict[str, dict] | None = None,
+                 record: dict[str, list[str]] | None = None, **options) -> RunResult:
+        """Fly the scenario with master.simulate: its system, duration, step, scheme, commands,
+        decimation and stop conditions; `parameters` and `record` (per component) instead of the
+        scenario's own; options: simulate's other keywords (mode, progress, instances)."""
+        return simulate(self.system, fmu_paths, duration=self.duration, step=self.step, commands=self.commands,
+                        parameters=self.parameters if parameters is None else parameters,
+                        record=self.signals if record is None else record, decimation=self.decimation,
+                        stop_conditions=self.stop_conditions, stop_on_nan=self.stop_on_nan,
+                        scheme=self.scheme, **options)
 
 
 def _facade_variables(model: str) -> dict:
@@ -222,49 +137,6 @@ def _facade_variables(model: str) -> dict:
 
     facade = getattr(importlib.import_module(f"f16sim.fmus.{FMU_FOLDERS[model]}.fmu"), model)
     return {v.name: v for v in facade(instance_name="scenario-check").vars.values()}
-
-
-def _check_keys(where: str, table: dict, allowed: set[str]) -> None:
-    for key in table:
-        if key not in allowed:
-            shown = key if key.isprintable() and key.strip() == key and key else repr(key)
-            raise ScenarioError(f"{where}{shown}: unknown key; allowed: {', '.join(sorted(allowed))}")
-
-
-def _table(where: str, value) -> dict:
-    """`value` if it is a TOML table, else a ScenarioError naming the key (scenario files come
-    from anywhere: every value is checked for its type before it is used)."""
-    if not isinstance(value, dict):
-        shown = repr(value)
-        raise ScenarioError(f"{where} = {shown if len(shown) <= 80 else shown[:77] + '...'}: "
-                            "expected a table")
-    return value
-
-
-def _number(where: str, value, low: float = -math.inf, high: float = math.inf, *, low_open=False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ScenarioError(f"{where} = {value!r}: expected a finite number")
-    if value < low or value > high or (low_open and value == low):
-        bracket = "(" if low_open else "["
-        raise ScenarioError(f"{where} = {value!r}: expected a value in {bracket}{low}, {high}]")
-    return float(value)
-
-
-def _parameter_value(where: str, variable, value):
-    kind = type(variable).__name__
-    if kind == "Boolean":
-        if not isinstance(value, bool):
-            raise ScenarioError(f"{where} = {value!r}: expected true or false")
-        return value
-    if kind == "Integer":
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ScenarioError(f"{where} = {value!r}: expected an integer")
-        return value
-    if kind == "String":
-        if not isinstance(value, str):
-            raise ScenarioError(f"{where} = {value!r}: expected a string")
-        return value
-    return _number(where, value)
 
 
 def load(path: str | Path) -> Scenario:
@@ -291,35 +163,108 @@ def bundled() -> list[str]:
 
 
 def from_dict(data: dict, base_dir: Path = Path("."), default_name: str = "scenario") -> Scenario:
-    _check_keys("", data, TOP_KEYS)
+    """Validate a scenario's TOML data (as tomllib reads it), table by table, in the order the
+    tables depend on each other: the system (with its controller), then the parameters of its
+    FMUs, the trim they give, the commands, what is recorded, when to stop, the campaign.
+    base_dir: the folder relative file names (profile tables) are read from."""
+    check_keys("", data, TOP_KEYS)
     system = f16_system()
     if "controller" in data:
         system = _with_controller(data["controller"], system)
     variables = {name: _facade_variables(model) for name, model in system.components.items()}
-    duration = _number("duration", data.get("duration", KEYS["duration"].default), 0.0, low_open=True)
-    step = _number("step", data.get("step", KEYS["step"].default), 0.0, 1.0, low_open=True)
+    duration, step, scheme = _timing(data)
+    parameters = _Parameters(system, variables)
+    _aircraft(data, parameters)
+    trimmed = _initial_condition(data, parameters)
+    _turbulence(data, parameters)
+    if "controller" in data:
+        controller_parameters = data["controller"].get("parameters", {})
+        parameters.set_table(system.order[-1], controller_parameters, "controller.parameters")
+    parameters.set_table("Sensors", table("sensors", data.get("sensors", {})), "sensors")
+    _parameter_tables(data, parameters)
+    trim_commands = _trim(data.get("trim"), parameters) if trimmed else None
+    commands = _commands(data, base_dir, parameters.values["Airframe"], trim_commands)
+    decimation, signals = _recording(data, variables)
+    stop_conditions, stop_on_nan = _stop(data)
+    campaign = _campaign(data, system, variables, signals)
+    _check_aircraft_parameters(parameters.values["Airframe"], campaign)
+    return Scenario(
+        name=str(data.get("name", default_name)), description=str(data.get("description", "")),
+        duration=duration, step=step, scheme=scheme, system=system, parameters=parameters.values,
+        commands=commands, decimation=decimation, signals=signals, stop_conditions=stop_conditions,
+        stop_on_nan=stop_on_nan, source=data, campaign=campaign)
+
+
+def _with_controller(controller, system: SystemDescription) -> SystemDescription:
+    """The system with the [controller] table's FMU plugged in (validated: orchestrator/cosim/system.py)."""
+    from ..cosim.system import InterfaceError, example_controller_mapping, with_controller
+
+    if not isinstance(controller, dict):
+        raise ScenarioError(f"controller = {controller!r}: expected a table with model, inputs, outputs")
+    check_keys("controller.", controller, CONTROLLER_KEYS)
+    model = controller.get("model", KEYS["controller.model"].default)
+    name = controller.get("name", KEYS["controller.name"].default)
+    if not isinstance(model, str) or model not in FMU_FOLDERS:
+        raise ScenarioError(f"controller.model = {model!r}: expected an FMU of the suite: "
+                            f"{', '.join(FMU_FOLDERS)}")
+    default_inputs, default_outputs = example_controller_mapping()
+    mapping = {}
+    for key, default in (("inputs", default_inputs), ("outputs", default_outputs)):
+        value = controller.get(key, default if model == "Controller" else None)
+        if not isinstance(value, dict) or not all(isinstance(v, str) for v in value.values()):
+            raise ScenarioError(f"controller.{key}: expected a table variable = \"Component.variable\"")
+        mapping[key] = value
+    if not isinstance(controller.get("parameters", {}), dict):
+        raise ScenarioError("controller.parameters: expected a table of parameter values")
+    try:
+        return with_controller(system, model, mapping["inputs"], mapping["outputs"], name=str(name))
+    except InterfaceError as exc:
+        raise ScenarioError(f"controller: {exc}") from None
+
+
+class _Parameters:
+    """The FMU parameter values a scenario sets, per component, each checked as it is set: the
+    component's FMU has the parameter, the value has its type, and the system does not bind it."""
+
+    def __init__(self, system: SystemDescription, variables: dict[str, dict]):
+        self.system, self.variables = system, variables
+        self.values: dict[str, dict] = {name: {} for name in system.components}
+
+    def set(self, component: str, name: str, value, where: str) -> None:
+        variable = parameter_variable(where, self.variables, component, name)
+        _refuse_bound(self.system, component, name, where)
+        self.values[component][name] = parameter_value(where, variable, value)
+
+    def set_table(self, component: str, values: dict, where: str) -> None:
+        """A table of `component`'s parameters by name ([sensors], [parameters.Airframe], ...)."""
+        for key, value in values.items():
+            self.set(component, key, value, f"{where}.{key}")
+
+
+def _timing(data: dict) -> tuple[float, float, str]:
+    """duration, step (s) and the coupling scheme (top-level keys)."""
+    duration = number("duration", data.get("duration", KEYS["duration"].default), 0.0, low_open=True)
+    step = number("step", data.get("step", KEYS["step"].default), 0.0, 1.0, low_open=True)
     if not math.isclose(round(duration / step) * step, duration, rel_tol=1e-9):
         raise ScenarioError(f"duration = {duration}: expected a whole number of steps of {step} s")
     scheme = data.get("scheme", KEYS["scheme"].default)
     if scheme not in SCHEMES:
         raise ScenarioError(f"scheme = {scheme!r}: expected one of {', '.join(SCHEMES)}")
+    return duration, step, scheme
 
-    parameters: dict[str, dict] = {name: {} for name in system.components}
 
-    def set_parameter(component: str, name: str, value, where: str):
-        v = variables[component].get(name)
-        if v is None or v.causality.name != "parameter":
-            known = sorted(n for n, x in variables[component].items() if x.causality.name == "parameter")
-            raise ScenarioError(f"{where}: {component} has no parameter {name!r}; "
-                                f"its parameters: {', '.join(known)}")
-        _refuse_bound(system, component, name, where)
-        parameters[component][name] = _parameter_value(where, v, value)
-
+def _aircraft(data: dict, parameters: _Parameters) -> None:
+    """aircraft = "document" | "nasa_f16": the Airframe's data set."""
     if "aircraft" in data:
         from ...fmus.airframe.data_sets import DATA_SETS
         if data["aircraft"] not in DATA_SETS:
             raise ScenarioError(f"aircraft = {data['aircraft']!r}: expected one of {', '.join(DATA_SETS)}")
-        set_parameter("Airframe", "aircraft", data["aircraft"], "aircraft")
+        parameters.set("Airframe", "aircraft", data["aircraft"], "aircraft")
+
+
+def _initial_condition(data: dict, parameters: _Parameters) -> bool:
+    """[initial_condition] in the units users think in, to the Airframe's initial_* parameters (SI);
+    True for initial_condition = "trim" (the state then comes from [trim], _trim)."""
     initial = data.get("initial_condition", {})
     trimmed = initial == "trim"
     if trimmed:
@@ -329,88 +274,37 @@ def from_dict(data: dict, base_dir: Path = Path("."), default_name: str = "scena
                             f"{', '.join(sorted(INITIAL_KEYS))}")
     elif "trim" in data:
         raise ScenarioError('trim: a [trim] table needs initial_condition = "trim"')
-    _check_keys("initial_condition.", initial, set(INITIAL_KEYS))
+    check_keys("initial_condition.", initial, set(INITIAL_KEYS))
     for key, value in initial.items():
         name, factor = INITIAL_KEYS[key]
         low = GROUND_ALTITUDE if key == "altitude" else -math.inf
-        set_parameter("Airframe", name, _number(f"initial_condition.{key}", value, low) * factor,
-                      f"initial_condition.{key}")
+        parameters.set("Airframe", name, number(f"initial_condition.{key}", value, low) * factor,
+                       f"initial_condition.{key}")
+    return trimmed
 
-    turbulence = dict(_table("turbulence", data.get("turbulence", {})))
+
+def _turbulence(data: dict, parameters: _Parameters) -> None:
+    """[turbulence]: the Environment's parameters by name, and its intensity by word (level)."""
+    turbulence = dict(table("turbulence", data.get("turbulence", {})))
     if "level" in turbulence:
         level = turbulence.pop("level")
         if not isinstance(level, str) or level not in TURBULENCE_LEVELS:
             raise ScenarioError(f"turbulence.level = {level!r}: expected one of {', '.join(TURBULENCE_LEVELS)}")
-        set_parameter("Environment", "turbulence_intensity", TURBULENCE_LEVELS[level], "turbulence.level")
-    for key, value in turbulence.items():
-        set_parameter("Environment", key, value, f"turbulence.{key}")
-    for key, value in data.get("controller", {}).get("parameters", {}).items():
-        set_parameter(system.order[-1], key, value, f"controller.parameters.{key}")
-    for key, value in _table("sensors", data.get("sensors", {})).items():
-        set_parameter("Sensors", key, value, f"sensors.{key}")
-    overrides = _table("parameters", data.get("parameters", {}))
-    _check_keys("parameters.", overrides, set(system.components))
-    for component, table in overrides.items():
-        for key, value in _table(f"parameters.{component}", table).items():
-            set_parameter(component, key, value, f"parameters.{component}.{key}")
+        parameters.set("Environment", "turbulence_intensity", TURBULENCE_LEVELS[level], "turbulence.level")
+    parameters.set_table("Environment", turbulence, "turbulence")
+
+
+def _parameter_tables(data: dict, parameters: _Parameters) -> None:
+    """[parameters.<Component>]: any FMU parameter by its variable name, SI."""
+    overrides = table("parameters", data.get("parameters", {}))
+    check_keys("parameters.", overrides, set(parameters.system.components))
+    for component, values in overrides.items():
+        parameters.set_table(component, table(f"parameters.{component}", values), f"parameters.{component}")
     start_down = overrides.get("Airframe", {}).get("initial_z_D", -GROUND_ALTITUDE)
     if start_down > -GROUND_ALTITUDE:
         raise ScenarioError(f"parameters.Airframe.initial_z_D = {start_down!r}: a start {start_down:g} m "
                             f"below the ground; expected a value in (-inf, {-GROUND_ALTITUDE:g}] (z_D "
                             f"points down: z_D = -altitude)")
-
-    trim_commands = _trim(data.get("trim"), parameters, set_parameter) if trimmed else None
-    commands = _commands(data, base_dir, parameters["Airframe"], trim_commands)
-
-    recording = _table("recording", data.get("recording", {}))
-    _check_keys("recording.", recording, RECORDING_KEYS)
-    decimation = recording.get("decimation", KEYS["recording.decimation"].default)
-    if isinstance(decimation, bool) or not isinstance(decimation, int) or decimation < 1:
-        raise ScenarioError(f"recording.decimation = {decimation!r}: expected an integer >= 1")
-    signals = None
-    if "signals" in recording:
-        signals = {}
-        if not isinstance(recording["signals"], list):
-            raise ScenarioError(f"recording.signals = {recording['signals']!r}: expected a list of "
-                                "'Component.variable'")
-        for s in recording["signals"]:
-            component, _, var = str(s).partition(".")
-            v = variables.get(component, {}).get(var)
-            if v is None or v.causality.name != "output":
-                raise ScenarioError(f"recording.signals: {s!r} is not an output 'Component.variable' of "
-                                    f"{', '.join(system.components)}")
-            signals.setdefault(component, []).append(var)
-
-    stop = _table("stop", data.get("stop", {}))
-    _check_keys("stop.", stop, STOP_KEYS)
-    conditions = []
-    if stop.get("ground", KEYS["stop.ground"].default):
-        conditions.append(StopCondition("Airframe.altitude", lambda h: h < 0.0,
-                                        "ground crossing (altitude < 0 m; there is no ground model)"))
-    if "alpha_max_deg" in stop:
-        limit = _number("stop.alpha_max_deg", stop["alpha_max_deg"], 0.0, 180.0, low_open=True) * DEG
-        conditions.append(StopCondition("Airframe.alpha", lambda a: abs(a) > limit,
-                                        f"|alpha| > {stop['alpha_max_deg']} deg (envelope)"))
-    if "load_factor_max" in stop:
-        n_max = _number("stop.load_factor_max", stop["load_factor_max"], 0.0, low_open=True)
-        conditions.append(StopCondition("Airframe.load_factor", lambda n: abs(n) > n_max,
-                                        f"|load factor| > {n_max} (envelope)"))
-
-    campaign = None
-    if "campaign" in data or "dispersions" in data:
-        from ..campaign import campaign_spec
-
-        campaign = campaign_spec(_table("campaign", data.get("campaign", {})),
-                                 _table("dispersions", data.get("dispersions", {})), variables, signals)
-    for d in campaign.dispersions if campaign else ():
-        component, _, name = d.key.partition(".")
-        _refuse_bound(system, component, name, f"dispersions.{d.key}")
-    _check_aircraft_parameters(parameters["Airframe"], campaign)
-    return Scenario(
-        name=str(data.get("name", default_name)), description=str(data.get("description", "")),
-        duration=duration, step=step, scheme=scheme, system=system, parameters=parameters,
-        commands=commands, decimation=decimation, signals=signals, stop_conditions=conditions,
-        stop_on_nan=bool(stop.get("nan", KEYS["stop.nan"].default)), source=data, campaign=campaign)
 
 
 def _refuse_bound(system: SystemDescription, component: str, name: str, where: str) -> None:
@@ -423,53 +317,7 @@ def _refuse_bound(system: SystemDescription, component: str, name: str, where: s
                             f"bindings\"); set or disperse those instead")
 
 
-def _check_aircraft_parameters(airframe: dict, campaign) -> None:
-    """Refuse Airframe parameters (set or dispersed) that the chosen aircraft does not use: NASA's
-    F-16 takes its mass, inertia and aerodynamics from its files, the document's has no CG input."""
-    from ...fmus.airframe.data_sets import unused_parameters
-
-    aircraft = airframe.get("aircraft", "document")
-    unused = unused_parameters(aircraft)
-    dispersed = [d.key.partition(".")[2] for d in (campaign.dispersions if campaign else ())
-                 if d.key.partition(".")[0] == "Airframe"]
-    for name in [n for n in airframe if n in unused] + [n for n in dispersed if n in unused]:
-        where = "dispersions.Airframe" if name in dispersed else "parameters.Airframe"
-        raise ScenarioError(f"{where}.{name}: aircraft = {aircraft!r} does not use {name!r} "
-                            f"(docs/aircraft-data.md); "
-                            + ("NASA's F-16 takes mass, inertia, geometry and aerodynamics from "
-                               "its DaveML files: set or disperse cg_position instead"
-                               if aircraft == "nasa_f16" else
-                               "cg_position and aero_model apply to aircraft = 'nasa_f16'"))
-
-
-def _with_controller(table, system: SystemDescription) -> SystemDescription:
-    """The system with the [controller] table's FMU plugged in (validated: orchestrator/cosim/system.py)."""
-    from ..cosim.system import InterfaceError, example_controller_mapping, with_controller
-
-    if not isinstance(table, dict):
-        raise ScenarioError(f"controller = {table!r}: expected a table with model, inputs, outputs")
-    _check_keys("controller.", table, CONTROLLER_KEYS)
-    model = table.get("model", KEYS["controller.model"].default)
-    name = table.get("name", KEYS["controller.name"].default)
-    if not isinstance(model, str) or model not in FMU_FOLDERS:
-        raise ScenarioError(f"controller.model = {model!r}: expected an FMU of the suite: "
-                            f"{', '.join(FMU_FOLDERS)}")
-    default_inputs, default_outputs = example_controller_mapping()
-    mapping = {}
-    for key, default in (("inputs", default_inputs), ("outputs", default_outputs)):
-        value = table.get(key, default if model == "Controller" else None)
-        if not isinstance(value, dict) or not all(isinstance(v, str) for v in value.values()):
-            raise ScenarioError(f"controller.{key}: expected a table variable = \"Component.variable\"")
-        mapping[key] = value
-    if not isinstance(table.get("parameters", {}), dict):
-        raise ScenarioError("controller.parameters: expected a table of parameter values")
-    try:
-        return with_controller(system, model, mapping["inputs"], mapping["outputs"], name=str(name))
-    except InterfaceError as exc:
-        raise ScenarioError(f"controller: {exc}") from None
-
-
-def _trim(table, parameters: dict[str, dict], set_parameter) -> dict[str, float]:
+def _trim(condition_table, parameters: _Parameters) -> dict[str, float]:
     """Trim for the [trim] condition with the scenario's Airframe and Actuators parameters (the
     aircraft, gravity, the actuators' limits and gains: the models the FMUs will build from the
     same values); set the Airframe's initial state and the Actuators' initial positions to it;
@@ -479,17 +327,17 @@ def _trim(table, parameters: dict[str, dict], set_parameter) -> dict[str, float]
     from ...fmus.common.errors import ParameterError
     from ..analysis.trim import FlightCondition, TrimError, trim
 
-    if not isinstance(table, dict):
+    if not isinstance(condition_table, dict):
         raise ScenarioError('initial_condition = "trim": expected a [trim] table with airspeed and altitude')
-    _check_keys("trim.", table, set(TRIM_KEYS))
+    check_keys("trim.", condition_table, set(TRIM_KEYS))
     for key in ("airspeed", "altitude"):
-        if key not in table:
+        if key not in condition_table:
             raise ScenarioError(f"trim.{key}: missing (required with initial_condition = \"trim\")")
-    condition = {TRIM_KEYS[k][0]: _number(f"trim.{k}", v, GROUND_ALTITUDE if k == "altitude" else -math.inf)
-                 * TRIM_KEYS[k][1] for k, v in table.items()}
+    condition = {TRIM_KEYS[k][0]: number(f"trim.{k}", v, GROUND_ALTITUDE if k == "altitude" else -math.inf)
+                 * TRIM_KEYS[k][1] for k, v in condition_table.items()}
     try:
-        airframe = airframe_from_parameters(parameters["Airframe"])
-        actuators = actuator_channels_from_parameters(parameters["Actuators"])
+        airframe = airframe_from_parameters(parameters.values["Airframe"])
+        actuators = actuator_channels_from_parameters(parameters.values["Actuators"])
         result = trim(FlightCondition(**condition), airframe.aircraft, airframe.gravity, actuators)
     except (TrimError, ParameterError) as exc:
         raise ScenarioError(f"trim: {exc}") from None
@@ -497,11 +345,11 @@ def _trim(table, parameters: dict[str, dict], set_parameter) -> dict[str, float]
     for name, value in (("airspeed", ic.airspeed), ("alpha", ic.alpha), ("beta", ic.beta), ("p", ic.p),
                         ("q", ic.q), ("r", ic.r), ("phi", ic.phi), ("theta", ic.theta),
                         ("psi", ic.psi), ("z_D", ic.z_D)):
-        set_parameter("Airframe", f"initial_{name}", value, "trim")
+        parameters.set("Airframe", f"initial_{name}", value, "trim")
     # The actuators start at rest at the trim positions whatever the commands do at t = 0.
-    set_parameter("Actuators", "initial_position_from_command", False, "trim")
+    parameters.set("Actuators", "initial_position_from_command", False, "trim")
     for channel in ACTUATOR_CHANNELS:
-        set_parameter("Actuators", f"{channel}_initial_position", result.controls[channel], "trim")
+        parameters.set("Actuators", f"{channel}_initial_position", result.controls[channel], "trim")
     return result.commands()
 
 
@@ -550,3 +398,73 @@ def _commands(data: dict, base_dir: Path, airframe_parameters: dict,
                                 f"for throttle)")
         commands[channel] = profile
     return commands
+
+
+def _recording(data: dict, variables: dict[str, dict]) -> tuple[int, dict[str, list[str]] | None]:
+    """[recording]: the decimation and the signals recorded per component (None: every output)."""
+    recording = table("recording", data.get("recording", {}))
+    check_keys("recording.", recording, RECORDING_KEYS)
+    decimation = recording.get("decimation", KEYS["recording.decimation"].default)
+    if isinstance(decimation, bool) or not isinstance(decimation, int) or decimation < 1:
+        raise ScenarioError(f"recording.decimation = {decimation!r}: expected an integer >= 1")
+    if "signals" not in recording:
+        return decimation, None
+    if not isinstance(recording["signals"], list):
+        raise ScenarioError(f"recording.signals = {recording['signals']!r}: expected a list of "
+                            "'Component.variable'")
+    signals: dict[str, list[str]] = {}
+    for s in recording["signals"]:
+        component, name = output_name("recording.signals", s, variables)
+        signals.setdefault(component, []).append(name)
+    return decimation, signals
+
+
+def _stop(data: dict) -> tuple[list[StopCondition], bool]:
+    """[stop]: the stop conditions checked after every step, and whether a NaN output stops the run."""
+    stop = table("stop", data.get("stop", {}))
+    check_keys("stop.", stop, STOP_KEYS)
+    conditions = []
+    if stop.get("ground", KEYS["stop.ground"].default):
+        conditions.append(StopCondition("Airframe.altitude", lambda h: h < 0.0,
+                                        "ground crossing (altitude < 0 m; there is no ground model)"))
+    if "alpha_max_deg" in stop:
+        limit = number("stop.alpha_max_deg", stop["alpha_max_deg"], 0.0, 180.0, low_open=True) * DEG
+        conditions.append(StopCondition("Airframe.alpha", lambda a: abs(a) > limit,
+                                        f"|alpha| > {stop['alpha_max_deg']} deg (envelope)"))
+    if "load_factor_max" in stop:
+        n_max = number("stop.load_factor_max", stop["load_factor_max"], 0.0, low_open=True)
+        conditions.append(StopCondition("Airframe.load_factor", lambda n: abs(n) > n_max,
+                                        f"|load factor| > {n_max} (envelope)"))
+    return conditions, bool(stop.get("nan", KEYS["stop.nan"].default))
+
+
+def _campaign(data: dict, system: SystemDescription, variables: dict[str, dict],
+              signals: dict[str, list[str]] | None) -> CampaignSpec | None:
+    """[campaign] and [dispersions.<Component>] (campaign_spec.py); None when neither is given."""
+    if "campaign" not in data and "dispersions" not in data:
+        return None
+    campaign = campaign_spec(table("campaign", data.get("campaign", {})),
+                             table("dispersions", data.get("dispersions", {})), variables, signals)
+    for d in campaign.dispersions:
+        component, _, name = d.key.partition(".")
+        _refuse_bound(system, component, name, f"dispersions.{d.key}")
+    return campaign
+
+
+def _check_aircraft_parameters(airframe: dict, campaign) -> None:
+    """Refuse Airframe parameters (set or dispersed) that the chosen aircraft does not use: NASA's
+    F-16 takes its mass, inertia and aerodynamics from its files, the document's has no CG input."""
+    from ...fmus.airframe.data_sets import unused_parameters
+
+    aircraft = airframe.get("aircraft", "document")
+    unused = unused_parameters(aircraft)
+    dispersed = [d.key.partition(".")[2] for d in (campaign.dispersions if campaign else ())
+                 if d.key.partition(".")[0] == "Airframe"]
+    for name in [n for n in airframe if n in unused] + [n for n in dispersed if n in unused]:
+        where = "dispersions.Airframe" if name in dispersed else "parameters.Airframe"
+        raise ScenarioError(f"{where}.{name}: aircraft = {aircraft!r} does not use {name!r} "
+                            f"(docs/aircraft-data.md); "
+                            + ("NASA's F-16 takes mass, inertia, geometry and aerodynamics from "
+                               "its DaveML files: set or disperse cg_position instead"
+                               if aircraft == "nasa_f16" else
+                               "cg_position and aero_model apply to aircraft = 'nasa_f16'"))
