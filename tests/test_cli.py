@@ -42,6 +42,17 @@ def test_run_writes_data_plots_and_a_summary(tmp_path, capsys):
     assert (out / "fig08_pitch_rate.png").exists()
 
 
+def test_a_record_names_a_package_that_is_not_installed_instead_of_failing():
+    from importlib.metadata import version
+
+    from f16sim.orchestrator.provenance import versions
+
+    record = versions("pyarrow", "f16sim-no-such-package")
+    assert record["f16sim-no-such-package"] == "not installed"
+    assert record["fmpy"] == version("fmpy") and record["pyarrow"] == version("pyarrow")
+    assert list(record)[-1] == "python"
+
+
 def test_a_bad_scenario_is_refused_with_exit_code_2(tmp_path, capsys):
     (tmp_path / "bad.toml").write_text('duration = 1.0\n[turbulence]\nlevel = "extreme"\n')
     assert main(["run", str(tmp_path / "bad.toml")]) == 2

@@ -105,6 +105,19 @@ def test_document_scenario_holds_alpha_with_the_documented_elevator():
     assert sc.parameters["Environment"]["turbulence_intensity"] == 0
 
 
+def test_turbulence_levels_by_word_are_the_environments_intensities():
+    """MIL-HDBK-1797's levels by word, in increasing intensity, are the turbulence_intensity
+    integers the Environment FMU describes them by (its variable's description)."""
+    from f16sim.fmus.environment.fmu import Environment
+
+    description = {v.name: v for v in Environment(instance_name="levels").vars.values()}[
+        "turbulence_intensity"].description
+    for intensity, word in enumerate(("none", "light", "moderate", "severe")):
+        sc = scenario.from_dict({"duration": 1.0, "turbulence": {"level": word}})
+        assert sc.parameters["Environment"]["turbulence_intensity"] == intensity
+        assert f"{intensity} {word}" in description
+
+
 @pytest.mark.parametrize("data, message", [
     ({"duraton": 5.0}, "duraton: unknown key"),
     ({"duration": -1.0}, "duration = -1.0: expected a value in"),
