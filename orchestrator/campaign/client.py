@@ -58,9 +58,7 @@ def _load(which):
     if isinstance(which, scenarios.Scenario):
         raise TypeError("run_campaign: pass the scenario's name, TOML path or TOML data (a dict), "
                         "not a loaded Scenario: the workers load it from its TOML")
-    path = Path(which)
-    if not path.suffix and not path.exists():
-        path = scenarios.SCENARIO_DIR / f"{path.name}.toml"
+    path = scenarios.scenario_path(which)
     return scenarios.load(path), path.resolve()
 
 

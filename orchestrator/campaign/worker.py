@@ -21,6 +21,11 @@ from ..cosim.master import FmiComponent
 from ..scenario import schema as scenarios
 from .draws import draw_run
 
+try:
+    from distributed import WorkerPlugin
+except ImportError:  # pragma: no cover - distributed is a dependency; the serial path needs none
+    WorkerPlugin = object
+
 
 class WorkerCache:
     """What one process keeps between the runs it flies: the job's scenario (loaded once), the
@@ -174,12 +179,6 @@ def _metrics(result, signals) -> dict[str, float]:
         out[f"{s}.max"] = float(finite.max()) if len(finite) else math.nan
         out[f"{s}.final"] = float(values[-1]) if len(values) else math.nan
     return out
-
-
-try:
-    from distributed import WorkerPlugin
-except ImportError:  # pragma: no cover - distributed is a dependency; the serial path needs none
-    WorkerPlugin = object
 
 
 class InstanceCachePlugin(WorkerPlugin):

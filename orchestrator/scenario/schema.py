@@ -139,11 +139,15 @@ def _facade_variables(model: str) -> dict:
     return {v.name: v for v in facade(instance_name="scenario-check").vars.values()}
 
 
+def scenario_path(which: str | Path) -> Path:
+    """The file of a scenario given by its path, or by a bundled scenario's name ("document")."""
+    path = Path(which)
+    return SCENARIO_DIR / f"{path.name}.toml" if not path.suffix and not path.exists() else path
+
+
 def load(path: str | Path) -> Scenario:
     """Read and validate a scenario file (a path, or a bundled scenario's name)."""
-    path = Path(path)
-    if not path.suffix and not path.exists():
-        path = SCENARIO_DIR / f"{path.name}.toml"
+    path = scenario_path(path)
     if not path.is_file():
         raise ScenarioError(f"scenario {str(path)!r}: no such file; bundled: {', '.join(bundled())}")
     try:
