@@ -1,6 +1,8 @@
 """Command profiles against their closed forms; scenario validation refuses bad input up front."""
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -71,6 +73,29 @@ def test_every_bundled_scenario_loads():
         assert sc.duration > 0 and set(sc.commands) == set(scenario.COMMAND_CHANNELS)
 
 
+def test_validating_a_scenario_loads_neither_fmpy_nor_the_campaign_engine():
+    """Validation reads the FMUs' facade classes, never a built FMU: fmpy (the FMI host) stays
+    unloaded, and so do Dask and orchestrator/campaign/ (the campaign depends on the scenario,
+    not the other way round), even for the campaign, trim and controller scenarios. In a fresh
+    interpreter, since this one has loaded them for other tests."""
+    code = """if True:
+        import sys
+        from f16sim.orchestrator.scenario import schema
+        names = schema.bundled()
+        for name in names:
+            schema.load(name)
+        print(",".join(names))
+        print(",".join(sorted(m for m in sys.modules if m.split(".")[0] in ("fmpy", "dask", "distributed")
+                              or m.startswith("f16sim.orchestrator.campaign"))))
+    """
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    names, loaded = out.stdout.splitlines()
+    bundled = set(names.split(","))
+    assert {"monte-carlo-elevator-doublet", "trimmed-level", "closed-loop-turbulence"} <= bundled
+    assert loaded == "", f"validation imported {loaded}"
+
+
 def test_document_scenario_holds_alpha_with_the_documented_elevator():
     sc = scenario.load("document-still-air")  # the document's set-up and base commands, still air
     # SPEC.md: de0 = -(Cm0 + Cm_alpha alpha0) / Cm_de holds alpha0 = 0.05 rad in moment balance
@@ -78,6 +103,19 @@ def test_document_scenario_holds_alpha_with_the_documented_elevator():
     assert sc.commands["elevator"](0.0) == pytest.approx(-(ac.Cm0 + ac.Cm_alpha * 0.05) / ac.Cm_de, rel=1e-12)
     assert sc.parameters["Airframe"]["initial_z_D"] == -10.0
     assert sc.parameters["Environment"]["turbulence_intensity"] == 0
+
+
+def test_turbulence_levels_by_word_are_the_environments_intensities():
+    """MIL-HDBK-1797's levels by word, in increasing intensity, are the turbulence_intensity
+    integers the Environment FMU describes them by (its variable's description)."""
+    from f16sim.fmus.environment.fmu import Environment
+
+    description = {v.name: v for v in Environment(instance_name="levels").vars.values()}[
+        "turbulence_intensity"].description
+    for intensity, word in enumerate(("none", "light", "moderate", "severe")):
+        sc = scenario.from_dict({"duration": 1.0, "turbulence": {"level": word}})
+        assert sc.parameters["Environment"]["turbulence_intensity"] == intensity
+        assert f"{intensity} {word}" in description
 
 
 @pytest.mark.parametrize("data, message", [
