@@ -50,18 +50,10 @@ from xml.etree import ElementTree
 from . import kernels
 from .export import (CHOICES, F16SIM, PLATFORM, PYTHON_CONFIG, ExportLibrary, ExportLibraryError, export_library,
                      python_config_text)
+from .registry import FMU_FOLDERS  # model name -> folder; the add-an-FMU steps are there
 
 FMUS_DIR = Path(__file__).resolve().parent
 COMMON = "common"
-
-# Model name (the .fmu's name and the facade's class name in <folder>/fmu.py) -> folder under fmus/
-FMU_FOLDERS: dict[str, str] = {
-    "Actuators": "actuators",
-    "Environment": "environment",
-    "Airframe": "airframe",
-    "Sensors": "sensors",
-    "Controller": "controller",
-}
 
 BUILD_INFO = "f16sim_build.json"
 REQUIREMENTS = "requirements.txt"  # in resources/, the file name `pythonfmu deploy` looks for

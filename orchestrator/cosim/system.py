@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Callable, Mapping
 
+from ...fmus.registry import UnknownFmuError, facade_class
+
 COMMANDS = "Commands"  # pseudo-component: the scenario's open-loop command profiles
 
 
@@ -154,11 +156,11 @@ def resolved_parameters(system: SystemDescription,
 
 @lru_cache(maxsize=None)
 def _facade_parameter_defaults(model: str) -> tuple[tuple[str, object], ...]:
-    from ...fmus.build import FMU_FOLDERS
-
-    if model not in FMU_FOLDERS:
-        raise InterfaceError(f"{model!r}: not an FMU of this suite ({', '.join(FMU_FOLDERS)})")
-    slave = _facade(model)(instance_name="parameter-defaults")
+    try:
+        facade = facade_class(model)
+    except UnknownFmuError as exc:
+        raise InterfaceError(str(exc)) from None
+    slave = facade(instance_name="parameter-defaults")
     return tuple((v.name, getattr(slave, v.name)) for v in slave.vars.values()
                  if v.causality.name == "parameter")
 
@@ -166,15 +168,6 @@ def _facade_parameter_defaults(model: str) -> tuple[tuple[str, object], ...]:
 def parameter_defaults(model: str) -> dict[str, object]:
     """Parameter name -> declared start value of a suite FMU (from its facade, without building)."""
     return dict(_facade_parameter_defaults(model))
-
-
-def _facade(model: str):
-    """The pythonfmu facade class of a suite FMU (fmus/<folder>/fmu.py)."""
-    import importlib
-
-    from ...fmus.build import FMU_FOLDERS
-
-    return getattr(importlib.import_module(f"f16sim.fmus.{FMU_FOLDERS[model]}.fmu"), model)
 
 
 def aircraft_wing_span(airframe_parameters: Mapping[str, object]) -> float:
@@ -242,12 +235,11 @@ def interface_of(model: str, fmu_path=None) -> dict[str, Port]:
         md = read_model_description(str(fmu_path))
         return {v.name: Port(v.causality, (v.declaredType.unit if v.declaredType is not None and v.unit is None
                                            else v.unit) or "") for v in md.modelVariables}
-    from ...fmus.build import FMU_FOLDERS
-
-    if model not in FMU_FOLDERS:
-        raise InterfaceError(f"controller model {model!r}: not an FMU of this suite "
-                             f"({', '.join(FMU_FOLDERS)}); give its .fmu path")
-    slave = _facade(model)(instance_name="interface-check")
+    try:
+        facade = facade_class(model)
+    except UnknownFmuError as exc:
+        raise InterfaceError(f"controller model {exc}; give its .fmu path") from None
+    slave = facade(instance_name="interface-check")
     return {v.name: Port(v.causality.name, slave.unit_of(v.name) or "") for v in slave.vars.values()}
 
 

@@ -83,12 +83,9 @@ def _range(attributes: dict) -> str:
 
 def _facade(model: str):
     """An instance of the FMU's facade class (no build): its variables, their units and defaults."""
-    import importlib
+    from ...fmus.registry import facade_class
 
-    from ...fmus.build import FMU_FOLDERS
-
-    module = importlib.import_module(f"f16sim.fmus.{FMU_FOLDERS[model]}.fmu")
-    return getattr(module, model)(instance_name="scenario-reference")
+    return facade_class(model)(instance_name="scenario-reference")
 
 
 def _parameters(model: str) -> list[str]:

@@ -1,0 +1,56 @@
+"""The suite's FMUs by model name: which folder under fmus/ holds each, and its facade class.
+
+One table for every consumer: the builder (fmus/build.py: what goes into <name>.fmu), the master's
+in-process mode (orchestrator/cosim/master.py), the system description's interfaces and defaults
+(orchestrator/cosim/system.py), scenario validation and the scenario reference
+(orchestrator/scenario/). Importing this module imports no FMU and no FMI library; `facade_class`
+imports the one facade asked for.
+
+Adding an FMU `Gimbal` to the suite:
+
+1. Create the folder fmus/gimbal/ with
+   - core.py: the physics, plain Python with explicit state and no FMI (unit-testable);
+   - fmu.py: the pythonfmu facade, a class named exactly `Gimbal` (the model name) that declares
+     every variable with a unit and a description (SI, radians) and calls the core; no physics;
+   - README.md: the model's equations, parameters, and deviations from the source document.
+   The folder and fmus/common are all the FMU ships; it must not import another FMU's folder.
+2. Add `"Gimbal": "gimbal"` to FMU_FOLDERS below. `f16sim build-fmus Gimbal` then builds it, the
+   master runs it in both modes, and scenarios may name it in a component table.
+3. Wire it into a system: add it to a SystemDescription's components and connections
+   (orchestrator/cosim/system.py, e.g. as `with_controller` plugs in a controller), with any
+   parameter bindings it needs.
+4. Test it in isolation (tests/, as tests/test_actuators_core.py and test_actuators_fmu.py do: the core against an independent
+   reference, the built FMU through the FMI Compliance Checker, `orchestrator/check_fmu.py`), and
+   in a system run in both master modes (bit-identical: tests/test_master*.py).
+5. If it adds scenario keys or parameters, regenerate docs/scenarios.md
+   (`python -m f16sim.orchestrator.scenario.reference --out docs/scenarios.md`).
+"""
+from __future__ import annotations
+
+import importlib
+
+# Model name (the .fmu's name and the facade's class name in <folder>/fmu.py) -> folder under fmus/
+FMU_FOLDERS: dict[str, str] = {
+    "Actuators": "actuators",
+    "Environment": "environment",
+    "Airframe": "airframe",
+    "Sensors": "sensors",
+    "Controller": "controller",
+}
+
+
+class UnknownFmuError(KeyError):
+    """A model name that is not an FMU of the suite; the message lists the known ones."""
+
+    def __str__(self) -> str:  # KeyError would print the message quoted
+        return str(self.args[0])
+
+
+def facade_class(model: str) -> type:
+    """The pythonfmu facade class of the suite FMU `model` (fmus/<folder>/fmu.py, class `model`),
+    for running or inspecting it in this process without building it."""
+    try:
+        folder = FMU_FOLDERS[model]
+    except (KeyError, TypeError):
+        raise UnknownFmuError(f"{model!r}: not an FMU of this suite ({', '.join(FMU_FOLDERS)})") from None
+    return getattr(importlib.import_module(f"{__package__}.{folder}.fmu"), model)
