@@ -30,8 +30,7 @@ from ..common.delay import DelayLine
 from ..common.errors import InputError, ParameterError, check_finite, check_range
 from ..common.lti import zoh
 from ..common.parameters import check_declared, declarations, parameter, required
-
-DEG = math.pi / 180.0
+from ..common.units import DEG
 
 # Internal integration step ceiling (document section 11: 1 ms); larger steps are sub-stepped.
 MAX_INTERNAL_STEP = 1e-3

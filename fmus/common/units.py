@@ -5,8 +5,15 @@ cd and rad, so that a tool can check connections between FMUs. Every unit any FM
 declares must be listed here; the frame refuses an unknown one at build time. The schema's
 exponents are integers, so a unit with a half-integer exponent (a noise density in 1/sqrt(Hz))
 cannot be declared as such.
+
+Every variable is SI with angles in radians; `DEG` converts the degrees of tables, scenario files
+and reports to radians, one place for the whole suite.
 """
 from __future__ import annotations
+
+import math
+
+DEG = math.pi / 180.0  # rad per degree
 
 # name -> exponents of the FMI base units (only the non-zero ones)
 BASE_UNIT_EXPONENTS: dict[str, dict[str, int]] = {

@@ -31,7 +31,7 @@ from typing import Callable
 
 import numpy as np
 
-DEG = math.pi / 180.0
+from ...fmus.common.units import DEG
 
 # Key suffix -> factor to SI and the SI unit.
 UNIT_SUFFIXES: dict[str, tuple[float, str]] = {
