@@ -16,21 +16,20 @@ Commands are evaluated at t and, like every input, held constant over [t, t + h]
 from __future__ import annotations
 
 import ctypes
-import importlib
 import math
 import signal
 import threading
 import time
 from dataclasses import dataclass, field
-from operator import itemgetter
+from operator import attrgetter
 from pathlib import Path
-from typing import Callable
+from typing import Callable, NoReturn, Protocol
 
 import numpy as np
 
-from ...fmus.build import FMU_FOLDERS
+from ...fmus.registry import facade_class
 from .fmu_instance import FmuError, FmuInstance
-from .system import COMMANDS, BindingError, SystemDescription, bound_parameters
+from .system import COMMANDS, BindingError, Connection, SystemDescription, bound_parameters
 
 SCHEMES = ("gauss-seidel", "jacobi")
 WARNING = 1  # fmi2Warning: a status above it is a failure
@@ -44,14 +43,83 @@ class StepFailure(RuntimeError):
         self.component = component
 
 
-# -- one component, two bindings ---------------------------------------------------------------
+# -- the components: two kinds, one interface ----------------------------------------------------
+@dataclass(frozen=True)
+class Wiring:
+    """Where one component's values live during a run (worked out by `RunPlan`).
+
+    The bus is one float64 vector of every value that crosses a connection: the commands first,
+    then each component's live outputs (what others read, what stop conditions watch), so a
+    component writes its live outputs in one piece, bus[live_first : live_first + len(live)].
+    The record block has one row per recorded sample and the same layout: the commands, then each
+    component's recorded outputs in one piece from column record_first.
+    """
+
+    inputs: tuple[str, ...]  # input variable names, in the order set
+    sources: np.ndarray  # bus position feeding each input (intp)
+    live: tuple[str, ...]
+    live_first: int
+    recorded: tuple[str, ...]
+    record_first: int
+
+
+class Component(Protocol):
+    """What the master needs of a component: an FMU through FMI (`FmiComponent`) or its facade
+    class in this process (`InProcessComponent`).
+
+    `bind` prepares the hot loop on a run's bus and record block, after which four calls exist:
+    set_inputs(source) sets the inputs from `source` (the bus, or its copy at t for Jacobi) at the
+    wiring's positions; step(t, h) advances one communication step; get_live() writes the live
+    outputs into the bus; record(row) writes the recorded outputs into that row of the record block.
+    """
+
+    name: str
+    set_inputs: Callable[[np.ndarray], None]
+    step: Callable[[float, float], None]
+    get_live: Callable[[], None]
+    record: Callable[[int], None]
+
+    def real_outputs(self) -> list[str]: ...
+    def unit_of(self, variable: str) -> str: ...
+    def parameter_values(self) -> dict: ...
+    def initialize(self, parameters: dict, inputs: dict, start_time: float) -> None: ...
+    def bind(self, wiring: Wiring, bus: np.ndarray, block: np.ndarray) -> None: ...
+    def reset(self) -> None: ...
+    def close(self) -> None: ...
+
+
+# The fmi2 functions the loop calls, every pointer as a plain address (c_void_p): the loop passes
+# addresses computed once (value-reference arrays, the bus, rows of the record block) as ints,
+# which ctypes converts without building an object per call. PYFUNCTYPE: called holding the GIL,
+# where fmpy's binding (CFUNCTYPE) releases it for the call and the suite's FMUs, Python inside,
+# take it straight back; a Python error the FMU leaves set is raised here (caught as a failure).
+_SET_OR_GET_REAL = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t,
+                                     ctypes.c_void_p)
+_DO_STEP = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int)
+
+
+def _raw(function, prototype):
+    """The shared library's function behind fmpy's ctypes binding, with `prototype`'s argtypes."""
+    return prototype(ctypes.cast(function, ctypes.c_void_p).value)
+
+
 class FmiComponent:
-    """An FMU through fmpy's raw FMI functions, with value-reference arrays built once."""
+    """An FMU through fmpy's FMI binding: fmpy instantiates and initialises it; the loop calls the
+    library's fmi2SetReal, fmi2DoStep and fmi2GetReal directly, on whole vectors whose
+    value-reference arrays are built once, reading into and writing from the bus and the record
+    block in place (no Python list per call)."""
 
     def __init__(self, name: str, fmu_path: Path):
         self.name = name
         self.instance = FmuInstance(fmu_path, instance_name=name)
         self.variables = self.instance.variables
+
+    def real_outputs(self) -> list[str]:
+        return [n for n, v in self.variables.items() if v.causality == "output" and v.type == "Real"]
+
+    def unit_of(self, variable: str) -> str:
+        v = self.variables.get(variable)
+        return (v.unit if v is not None else None) or ""
 
     def parameter_values(self) -> dict:
         """Parameter name -> the value the FMU holds (read through fmi2Get*: after initialisation,
@@ -68,49 +136,74 @@ class FmiComponent:
         except FmuError as exc:
             raise StepFailure(self.name, str(exc).split(": ", 1)[-1]) from exc
 
-    def bind(self, inputs: list[str], live: list[str], recorded: list[str]) -> None:
-        """Prepare the hot loop: `live` outputs are read every step, `recorded` at record steps."""
+    def bind(self, wiring: Wiring, bus: np.ndarray, block: np.ndarray) -> None:
         slave = self.instance.slave
         component = slave.component
-        # The shared library's own functions (fmpy has set their argtypes): one ctypes call each,
-        # without fmpy's two Python layers; the status is checked here instead.
-        set_real, get_real, do_step = slave.dll.fmi2SetReal, slave.dll.fmi2GetReal, slave.dll.fmi2DoStep
+        set_real = _raw(slave.dll.fmi2SetReal, _SET_OR_GET_REAL)
+        get_real = _raw(slave.dll.fmi2GetReal, _SET_OR_GET_REAL)
+        do_step = _raw(slave.dll.fmi2DoStep, _DO_STEP)
         failed = self._failed
-        n_in = len(inputs)
-        in_refs = (ctypes.c_uint * n_in)(*self.instance.value_references(*inputs))
-        in_values = (ctypes.c_double * n_in)()
 
-        def getter(names):
-            n = len(names)
-            refs = (ctypes.c_uint * n)(*self.instance.value_references(*names))
-            values = (ctypes.c_double * n)()
+        def references(names):
+            refs = (ctypes.c_uint * max(len(names), 1))(*self.instance.value_references(*names))
+            return refs, ctypes.addressof(refs), len(names)
 
-            def get():
-                if get_real(component, refs, n, values) > WARNING:
-                    failed("fmi2GetReal")
-                return values[:]
-            return get
+        in_refs, in_refs_at, n_in = references(wiring.inputs)
+        in_values = np.empty(n_in)  # the input vector, gathered from the bus in one call
+        in_values_at, sources = in_values.ctypes.data, wiring.sources
+        live_refs, live_refs_at, n_live = references(wiring.live)
+        live_at = bus.ctypes.data + wiring.live_first * bus.itemsize
+        rec_refs, rec_refs_at, n_rec = references(wiring.recorded)
+        rec_at, row_bytes = block.ctypes.data + wiring.record_first * block.itemsize, block.strides[0]
+        self._keep = (in_refs, in_values, live_refs, rec_refs, set_real, get_real, do_step, bus, block)
 
-        def set_inputs(values):
-            in_values[:] = values
-            if set_real(component, in_refs, n_in, in_values) > WARNING:
+        def set_inputs(source: np.ndarray) -> None:
+            source.take(sources, out=in_values)
+            try:
+                status = set_real(component, in_refs_at, n_in, in_values_at)
+            except Exception as exc:
+                failed("fmi2SetReal", exc)
+            if status > WARNING:
                 failed("fmi2SetReal")
 
-        def step(t: float, h: float):
-            if do_step(component, t, h, 1) > WARNING:
+        def step(t: float, h: float) -> None:
+            try:
+                status = do_step(component, t, h, 1)
+            except Exception as exc:
+                failed("fmi2DoStep", exc)
+            if status > WARNING:
                 failed("fmi2DoStep")
 
-        self.set_inputs = set_inputs if n_in else (lambda values: None)
-        self.step = step
-        self.get_live, self.get_recorded = getter(live), getter(recorded)
+        def get_live() -> None:
+            try:
+                status = get_real(component, live_refs_at, n_live, live_at)
+            except Exception as exc:
+                failed("fmi2GetReal", exc)
+            if status > WARNING:
+                failed("fmi2GetReal")
 
-    def _failed(self, call: str):
+        def record(row: int) -> None:
+            try:
+                status = get_real(component, rec_refs_at, n_rec, rec_at + row * row_bytes)
+            except Exception as exc:
+                failed("fmi2GetReal", exc)
+            if status > WARNING:
+                failed("fmi2GetReal")
+
+        self.set_inputs = set_inputs if n_in else _nothing
+        self.step = step
+        self.get_live = get_live if n_live else _nothing
+        self.record = record if n_rec else _nothing
+
+    def _failed(self, call: str, exc: Exception | None = None) -> NoReturn:
         errors = self.instance.errors()
-        raise StepFailure(self.name, errors[-1] if errors else f"{call} returned an error status")
+        cause = f"{call} raised {type(exc).__name__}: {exc}" if exc else f"{call} returned an error status"
+        raise StepFailure(self.name, errors[-1] if errors else cause) from exc
 
     def reset(self) -> None:
         """fmi2Reset: back to the state right after instantiation (the suite's FMUs re-create their
-        model object), ready for another initialize(); the log of the previous run is dropped."""
+        model object), ready for another initialize(); the log of the previous run is dropped. The
+        instance keeps its address, so a binding stays valid."""
         self.instance.messages.clear()
         try:
             self.instance.slave.reset()
@@ -125,15 +218,23 @@ class FmiComponent:
 
 
 class InProcessComponent:
-    """The FMU's facade class called directly in this process (no FMI binary, no ctypes)."""
+    """The FMU's facade class called directly in this process (no FMI binary, no ctypes). The
+    inputs are set and the outputs read as the f16sim export library does for an FMI call (fmus/export):
+    each Real variable is a plain attribute of the facade, set to a Python float."""
 
     def __init__(self, name: str, model: str):
         self.name = name
-        folder = FMU_FOLDERS[model]
-        self._facade = getattr(importlib.import_module(f"f16sim.fmus.{folder}.fmu"), model)
+        self._facade = facade_class(model)
         self.slave = self._facade(instance_name=name, resources=None)
         self.variables = {v.name: v for v in self.slave.vars.values()}
         self._binding = None
+
+    def real_outputs(self) -> list[str]:
+        return [n for n, v in self.variables.items()
+                if v.causality.name == "output" and type(v).__name__ == "Real"]
+
+    def unit_of(self, variable: str) -> str:
+        return (self.slave.unit_of(variable) or "") if variable in self.variables else ""
 
     def parameter_values(self) -> dict:
         """Parameter name -> the value the facade holds (after initialisation: the value it
@@ -147,15 +248,12 @@ class InProcessComponent:
         if self._binding is not None:
             self.bind(*self._binding)
 
-    def _refs(self, names):
-        return [self.variables[n].value_reference for n in names]
-
     def initialize(self, parameters: dict, inputs: dict, start_time: float) -> None:
         s = self.slave
         s.setup_experiment(start_time, None, None)
         s.enter_initialization_mode()
         for name, value in {**parameters, **inputs}.items():
-            ref = self._refs([name])
+            ref = [self.variables[name].value_reference]
             kind = type(self.variables[name]).__name__
             {"Real": s.set_real, "Integer": s.set_integer, "Boolean": s.set_boolean,
              "String": s.set_string}[kind](ref, [value])
@@ -168,25 +266,43 @@ class InProcessComponent:
         if errors:
             raise StepFailure(self.name, errors[-1])
 
-    def bind(self, inputs: list[str], live: list[str], recorded: list[str]) -> None:
-        self._binding = (inputs, live, recorded)
+    def bind(self, wiring: Wiring, bus: np.ndarray, block: np.ndarray) -> None:
+        self._binding = (wiring, bus, block)
         s = self.slave
-        in_refs, live_refs, recorded_refs = self._refs(inputs), self._refs(live), self._refs(recorded)
-        set_real, get_real, do_step = s.set_real, s.get_real, s.do_step
+        attributes = vars(s)  # the facade's variables (SuiteSlave: plain instance attributes)
+        inputs, sources = wiring.inputs, wiring.sources
+        live = attrgetter(*wiring.live) if wiring.live else None
+        recorded = attrgetter(*wiring.recorded) if wiring.recorded else None
+        live_span = slice(wiring.live_first, wiring.live_first + len(wiring.live))
+        record_span = slice(wiring.record_first, wiring.record_first + len(wiring.recorded))
+        do_step, log = s.do_step, s.log_queue
 
-        def step(t: float, h: float):
+        def set_inputs(source: np.ndarray) -> None:
+            attributes.update(zip(inputs, source[sources].tolist()))
+
+        def step(t: float, h: float) -> None:
             if not do_step(t, h):
                 self._raise_logged_error()
                 raise StepFailure(self.name, "step refused")
-            s.log_queue.clear()
+            log.clear()
 
-        self.set_inputs = (lambda values: set_real(in_refs, values)) if inputs else (lambda values: None)
+        def get_live() -> None:
+            bus[live_span] = live(s)
+
+        def record(row: int) -> None:
+            block[row, record_span] = recorded(s)
+
+        self.set_inputs = set_inputs if inputs else _nothing
         self.step = step
-        self.get_live = lambda: get_real(live_refs)
-        self.get_recorded = lambda: get_real(recorded_refs)
+        self.get_live = get_live if live else _nothing
+        self.record = record if recorded else _nothing
 
     def close(self) -> None:
         pass
+
+
+def _nothing(*args) -> None:
+    """The bound call of a component with no inputs, no live or no recorded outputs."""
 
 
 # -- the run ---------------------------------------------------------------------------------------
@@ -266,7 +382,7 @@ def simulate(system: SystemDescription, fmu_paths: dict[str, Path] | None, *,
         given = bound_parameters(system, parameters)
     except BindingError as exc:
         raise StepFailure(exc.component, str(exc)) from exc
-    components = {}
+    components: dict[str, Component] = {}
     try:
         for name, model in system.components.items():
             if reused:
@@ -275,113 +391,177 @@ def simulate(system: SystemDescription, fmu_paths: dict[str, Path] | None, *,
             else:
                 components[name] = (FmiComponent(name, fmu_paths[model]) if mode == "fmi"
                                      else InProcessComponent(name, model))
-        return _run(system, components, n_steps, step, start_time, commands, given,
-                    record, decimation, stop_conditions, stop_on_nan, scheme, progress,
-                    consistent_initialization)
+        plan = RunPlan.of(system, components, commands, record, stop_conditions, n_steps=n_steps,
+                          step=step, start_time=start_time, decimation=decimation,
+                          stop_on_nan=stop_on_nan, jacobi=scheme == "jacobi", progress=progress)
+        bus, recording = plan.bind(components)
+        received = _initialize(plan, components, bus, given, consistent_initialization)
+        outcome = _loop(plan, components, bus, recording)
+        return _result(plan, components, recording, outcome, received)
     finally:
         if not reused:  # reused instances belong to the caller
             for c in components.values():
                 c.close()
 
 
-def _real_outputs(component) -> list[str]:
-    out = []
-    for name, v in component.variables.items():
-        causality = getattr(v, "causality", None)
-        causality = getattr(causality, "name", causality)
-        kind = getattr(v, "type", type(v).__name__)
-        if causality == "output" and kind == "Real":
-            out.append(name)
-    return out
+@dataclass(frozen=True)
+class RunPlan:
+    """Everything a run needs that is known before any component is initialised: the order, the
+    commands, each component's wiring on the bus and in the record block, the signals recorded and
+    the stop checks."""
 
+    order: tuple[str, ...]
+    connections: dict[str, tuple[Connection, ...]]  # component -> the connections into it
+    command_names: tuple[str, ...]
+    command_functions: tuple[Callable[[float], float], ...]
+    wiring: dict[str, Wiring]
+    bus_position: dict[tuple[str, str], int]  # (component or Commands, output) -> bus position
+    signal_names: tuple[str, ...]  # the record block's columns
+    checks: tuple[tuple[int, Callable[[float], bool], str], ...]  # (bus position, predicate, reason)
+    n_steps: int
+    step: float
+    start_time: float
+    decimation: int
+    stop_on_nan: bool
+    jacobi: bool  # every input sees its source at t (else Gauss-Seidel)
+    progress: Callable[[float], None] | None
 
-def _run(system, components, n_steps, h, t0, commands, parameters, record, decimation,
-         stop_conditions, stop_on_nan, scheme, progress, consistent_initialization=True) -> RunResult:
-    order = system.order
-    command_names = sorted({c.source_variable for c in system.connections if c.source_component == COMMANDS})
-    missing = [n for n in command_names if n not in commands]
-    if missing:
-        raise ValueError(f"no command profile for {', '.join(missing)}")
-
-    # Per component: the outputs read every step ("live": what others read, what stop conditions
-    # watch) and the outputs recorded (read at record steps only).
-    live = {name: list(dict.fromkeys(
-        [c.source_variable for c in system.connections if c.source_component == name]
-        + [s.signal.split(".", 1)[1] for s in stop_conditions if s.signal.split(".", 1)[0] == name]))
-        for name in order}
-    recorded = {name: (record.get(name, []) if record else _real_outputs(components[name]))
+    @classmethod
+    def of(cls, system: SystemDescription, components: dict[str, Component], commands: dict,
+           record: dict[str, list[str]] | None, stop_conditions, **settings) -> "RunPlan":
+        order = tuple(system.order)
+        command_names = tuple(sorted({c.source_variable for c in system.connections
+                                      if c.source_component == COMMANDS}))
+        missing = [n for n in command_names if n not in commands]
+        if missing:
+            raise ValueError(f"no command profile for {', '.join(missing)}")
+        watched = [tuple(s.signal.split(".", 1)) for s in stop_conditions]
+        # Live outputs: what others read, what stop conditions watch; read every step.
+        live = {name: list(dict.fromkeys([c.source_variable for c in system.connections
+                                          if c.source_component == name]
+                                         + [v for comp, v in watched if comp == name]))
                 for name in order}
-    # The bus: one flat list of every value that crosses a connection, commands first, then each
-    # component's live outputs. An input plan is a tuple of bus positions, gathered at C speed.
-    n_commands = len(command_names)
-    position = {(COMMANDS, n): i for i, n in enumerate(command_names)}
-    spans = {}
-    for name in order:
-        first = n_commands + sum(len(live[o]) for o in order[:order.index(name)])
-        spans[name] = (first, first + len(live[name]))
-        position.update({(name, v): first + i for i, v in enumerate(live[name])})
-    bus: list = [None] * (n_commands + sum(len(v) for v in live.values()))
-    gathers = []
-    for name in order:
-        conns = system.inputs_of(name)
-        components[name].bind([c.target_variable for c in conns], live[name], recorded[name])
-        plan = [position[(c.source_component, c.source_variable)] for c in conns]
-        gathers.append(_gatherer(plan))
+        recorded = {name: list(record.get(name, []) if record else components[name].real_outputs())
+                    for name in order}
+        position = {(COMMANDS, n): i for i, n in enumerate(command_names)}
+        live_first, record_first = {}, {}
+        bus_end = column = len(command_names)
+        for name in order:
+            live_first[name], record_first[name] = bus_end, column
+            position.update({(name, v): bus_end + i for i, v in enumerate(live[name])})
+            bus_end += len(live[name])
+            column += len(recorded[name])
+        connections = {name: tuple(system.inputs_of(name)) for name in order}
+        wiring = {name: Wiring(
+            inputs=tuple(c.target_variable for c in connections[name]),
+            sources=np.array([position[(c.source_component, c.source_variable)]
+                              for c in connections[name]], dtype=np.intp),
+            live=tuple(live[name]), live_first=live_first[name],
+            recorded=tuple(recorded[name]), record_first=record_first[name]) for name in order}
+        signal_names = tuple([f"{COMMANDS}.{n}" for n in command_names]
+                             + [f"{name}.{v}" for name in order for v in recorded[name]])
+        checks = tuple((position[w], s.predicate, s.reason) for w, s in zip(watched, stop_conditions))
+        functions = tuple(getattr(commands[n], "function", commands[n]) for n in command_names)
+        return cls(order, connections, command_names, functions, wiring, position, signal_names,
+                   checks, **settings)
 
-    # Initialisation: the commands at t0, then each component in order with the initial outputs of
-    # the components before it; an input whose source comes later (the airframe -> environment
-    # loop) keeps its start value in this first pass. To close the loops, one more sweep in order
-    # resets and initialises again every component whose initial inputs now differ (the F-16:
-    # environment, airframe and sensors; a controller, and the actuators it drives). One sweep,
-    # not a fixed point: the environment's turbulence state depends on the airspeed it is given,
-    # and the airframe's air-relative airspeed on the turbulence, so a fixed point would be reached
-    # only to round-off, after a number of sweeps that depends on the whole system.
-    bus[:n_commands] = [commands[n](t0) for n in command_names]
+    @property
+    def bus_size(self) -> int:
+        return len(self.command_names) + sum(len(w.live) for w in self.wiring.values())
+
+    def bind(self, components: dict[str, Component]) -> tuple[np.ndarray, "_Recording"]:
+        """The bus and the record block, allocated once, and every component bound to them."""
+        bus = np.zeros(self.bus_size)
+        recording = _Recording(self.n_steps // self.decimation + 2,  # + t0, + a final or stopping
+                               len(self.signal_names), len(self.command_names))  # sample off the grid
+        for name in self.order:
+            components[name].bind(self.wiring[name], bus, recording.data)
+        return bus, recording
+
+
+class _Recording:
+    """The record block (rows of samples, preallocated, NaN until written) and its time column."""
+
+    def __init__(self, n_rows: int, n_columns: int, n_commands: int):
+        self.data = np.full((n_rows, n_columns), np.nan)
+        self.times = np.empty(n_rows)
+        self.rows = 0
+        self.n_commands = n_commands
+        self.component_records: list[Callable[[int], None]] = []  # set by the loop: the bound
+        # calls after initialisation (an in-process component re-binds when it is reset)
+
+    def store(self, t: float, bus: np.ndarray) -> None:
+        row = self.rows
+        self.times[row] = t
+        self.data[row, :self.n_commands] = bus[:self.n_commands]
+        for record in self.component_records:
+            record(row)
+        self.rows = row + 1
+
+    def nan_in_last_row(self) -> np.ndarray:
+        return np.flatnonzero(np.isnan(self.data[self.rows - 1]))
+
+
+def _initialize(plan: RunPlan, components: dict[str, Component], bus: np.ndarray,
+                parameters: dict[str, dict], consistent: bool) -> dict[str, dict]:
+    """Initialise every component; return the parameter values each then holds.
+
+    The commands at t0, then each component in order with the initial outputs of the components
+    before it; an input whose source comes later (the airframe -> environment loop) keeps its
+    start value in this first pass. To close the loops, one more sweep in order resets and
+    initialises again every component whose initial inputs now differ (the F-16: environment,
+    airframe and sensors; a controller, and the actuators it drives). One sweep, not a fixed
+    point: the environment's turbulence state depends on the airspeed it is given, and the
+    airframe's air-relative airspeed on the turbulence, so a fixed point would be reached only to
+    round-off, after a number of sweeps that depends on the whole system.
+    """
+    t0 = plan.start_time
+    bus[:len(plan.command_names)] = [f(t0) for f in plan.command_functions]
+    known = {COMMANDS}  # components whose outputs are on the bus
     used: dict[str, dict] = {}  # component -> the inputs it was initialised with
 
+    def current_inputs(name: str) -> dict:
+        return {c.target_variable: float(bus[plan.bus_position[(c.source_component, c.source_variable)]])
+                for c in plan.connections[name] if c.source_component in known}
+
     def initialize(name: str) -> None:
-        inputs = {c.target_variable: bus[position[(c.source_component, c.source_variable)]]
-                  for c in system.inputs_of(name)}
-        used[name] = {k: v for k, v in inputs.items() if v is not None}
+        used[name] = current_inputs(name)
         components[name].initialize(parameters[name], used[name], t0)
-        first, end = spans[name]
-        bus[first:end] = components[name].get_live()
+        components[name].get_live()
+        known.add(name)
 
-    def stale(name: str) -> bool:
-        return any(bus[position[(c.source_component, c.source_variable)]] != used[name].get(c.target_variable)
-                   for c in system.inputs_of(name))
-
-    for name in order:
+    for name in plan.order:
         initialize(name)
-    for name in order if consistent_initialization else ():
-        if stale(name):
+    for name in plan.order if consistent else ():
+        if current_inputs(name) != used[name]:
             components[name].reset()
             initialize(name)
-    received = {name: components[name].parameter_values() for name in order}
+    return {name: components[name].parameter_values() for name in plan.order}
 
-    signal_names = [f"{COMMANDS}.{n}" for n in command_names] + [
-        f"{name}.{v}" for name in order for v in recorded[name]]
-    n_records = n_steps // decimation + 2  # + t0, + a final or stopping sample off the grid
-    data = np.full((n_records, len(signal_names)), np.nan)
-    times = np.empty(n_records)
-    record_getters = [components[name].get_recorded for name in order]
 
-    def store(r: int, t: float):
-        times[r] = t
-        row = bus[:n_commands]
-        for get in record_getters:
-            row.extend(get())
-        data[r] = row
+@dataclass(frozen=True)
+class _Outcome:
+    stop_reason: str
+    failed: bool
+    stop_time: float
+    steps: int
+    wall_time: float
 
-    checks = [(position[tuple(s.signal.split(".", 1))], s.predicate, s.reason) for s in stop_conditions]
-    store(0, t0)
-    rows, t = 1, t0
+
+def _loop(plan: RunPlan, components: dict[str, Component], bus: np.ndarray,
+          recording: _Recording) -> _Outcome:
+    """Step from the initial state to the end or to a stop; every recorded row is kept."""
+    t0, h, n_steps, decimation = plan.start_time, plan.step, plan.n_steps, plan.decimation
+    n_commands, command_functions, checks = len(plan.command_names), plan.command_functions, plan.checks
+    steppers = [(components[name].set_inputs, components[name].step, components[name].get_live)
+                for name in plan.order]
+    jacobi, stop_on_nan, progress = plan.jacobi, plan.stop_on_nan, plan.progress
+    recording.component_records = [components[name].record for name in plan.order]
+    store = recording.store
+    store(t0, bus)
+    t = t0
     stop_reason, failed = "completed", False
     wall_start = time.perf_counter()
-    steppers = [(components[name].set_inputs, gather, components[name].step,
-                 components[name].get_live, *spans[name]) for name, gather in zip(order, gathers)]
-    jacobi = scheme == "jacobi"
-    command_functions = [getattr(commands[n], "function", commands[n]) for n in command_names]
     k = 0
     interrupt = _CtrlC()
     try:
@@ -390,56 +570,51 @@ def _run(system, components, n_steps, h, t0, commands, parameters, record, decim
                 raise KeyboardInterrupt
             t = t0 + k * h
             bus[:n_commands] = [f(t) for f in command_functions]
-            source = bus[:] if jacobi else bus  # Jacobi: every input sees the values at t
-            for set_inputs, gather, step, get_live, first, end in steppers:
-                if gather is not None:
-                    set_inputs(gather(source))
+            source = bus.copy() if jacobi else bus  # Jacobi: every input sees the values at t
+            for set_inputs, step, get_live in steppers:
+                set_inputs(source)
                 step(t, h)
-                if end > first:
-                    bus[first:end] = get_live()
+                get_live()
             t = t0 + (k + 1) * h
             if (k + 1) % decimation == 0:
-                store(rows, t)
-                rows += 1
-                if stop_on_nan and np.isnan(data[rows - 1]).any():
-                    bad = [signal_names[j] for j in np.flatnonzero(np.isnan(data[rows - 1]))]
-                    raise _Stop(f"NaN in {', '.join(bad[:5])}", recorded=True)
+                store(t, bus)
+                if stop_on_nan:
+                    bad = recording.nan_in_last_row()
+                    if len(bad):
+                        raise _Stop(f"NaN in {', '.join(plan.signal_names[j] for j in bad[:5])}",
+                                    recorded=True)
             for i, predicate, reason in checks:
                 if predicate(bus[i]):
                     raise _Stop(reason, recorded=(k + 1) % decimation == 0)
             if progress is not None and k % 1000 == 0:
                 progress((k + 1) / n_steps)
         if n_steps % decimation:
-            store(rows, t)
-            rows += 1
+            store(t, bus)
     except _Stop as stop:
         stop_reason = f"stopped at t = {t:.4f} s: {stop}"
         if not stop.recorded:  # keep the sample that triggered the stop
-            store(rows, t)
-            rows += 1
+            store(t, bus)
     except StepFailure as exc:
         stop_reason, failed = f"failed at t = {t:.4f} s: {exc}", True
     except KeyboardInterrupt:
         stop_reason, failed = f"interrupted at t = {t:.4f} s", True
     finally:
         interrupt.restore()
-    wall = time.perf_counter() - wall_start
+    return _Outcome(stop_reason, failed, t, k + 1 if not failed else k, time.perf_counter() - wall_start)
+
+
+def _result(plan: RunPlan, components: dict[str, Component], recording: _Recording,
+            outcome: _Outcome, received: dict[str, dict]) -> RunResult:
+    rows = recording.rows
     units = {}
-    for name in signal_names:
-        comp, var = name.split(".", 1)
-        units[name] = _unit(components.get(comp), var)
-    return RunResult(times[:rows].copy(), {n: data[:rows, j].copy() for j, n in enumerate(signal_names)},
-                     units, stop_reason, t, failed, wall, k + 1 if not failed else k, received)
+    for name in plan.signal_names:
+        component, variable = name.split(".", 1)
+        units[name] = components[component].unit_of(variable) if component in components else ""
+    return RunResult(recording.times[:rows].copy(),
+                     {n: recording.data[:rows, j].copy() for j, n in enumerate(plan.signal_names)},
+                     units, outcome.stop_reason, outcome.stop_time, outcome.failed, outcome.wall_time,
+                     outcome.steps, received)
 
-
-def _gatherer(plan: list[int]):
-    """A function bus -> the values at the plan's positions (a tuple), or None for no inputs."""
-    if not plan:
-        return None
-    if len(plan) == 1:
-        single = plan[0]
-        return lambda bus: (bus[single],)
-    return itemgetter(*plan)
 
 
 class _CtrlC:
@@ -474,15 +649,3 @@ class _Stop(Exception):
     def __init__(self, reason: str, recorded: bool):
         super().__init__(reason)
         self.recorded = recorded
-
-
-def _unit(component, variable: str) -> str:
-    if component is None:
-        return ""
-    v = component.variables.get(variable)
-    if v is None:
-        return ""
-    unit = getattr(v, "unit", None)
-    if unit is None and hasattr(component, "slave"):  # in-process: the facade's declared unit
-        unit = component.slave.unit_of(variable)
-    return unit or ""
