@@ -210,3 +210,42 @@ def test_cli_trim_prints_the_trim_and_the_modes(capsys):
         assert mode in printed
     assert main(["trim", "--airspeed", "40", "--altitude", "3000"]) == 2
     assert "alpha at its upper limit" in capsys.readouterr().err
+
+
+# -- the kinematics and the altitude conversion trim and linearisation share ----------------------------
+def test_geopotential_altitude_matches_the_standard_table_and_the_airframe_output():
+    """H = r0 h / (r0 + h) against the U.S. Standard Atmosphere 1976's tabulated pairs (geometric
+    11 019 m is geopotential 11 000 m, the tropopause; 20 000 m is 19 937 m; tabulated to 1 m, so
+    0.5 m), and bit for bit against the Airframe's own geopotential_altitude output, which feeds
+    the Environment in the co-simulation (the Airframe FMU states the formula separately)."""
+    from f16sim.fmus.airframe.core import InitialCondition
+    from f16sim.fmus.environment.atmosphere import geopotential_altitude
+
+    assert geopotential_altitude(11019.0) == pytest.approx(11000.0, abs=0.5)
+    assert geopotential_altitude(20000.0) == pytest.approx(19937.0, abs=0.5)
+    assert geopotential_altitude(0.0) == 0.0
+    for h in (-4000.0, 10.0, 3048.0, 15000.0, 60000.0):
+        outputs = AirframeModel(initial=InitialCondition(z_D=-h)).outputs()
+        assert outputs["geopotential_altitude"] == geopotential_altitude(h), h
+
+
+def test_euler_rates_are_the_time_derivatives_of_the_attitude_under_the_body_rates():
+    """phi', theta', psi' against an independent reference: the attitude (scipy's Rotation,
+    intrinsic z-y'-x'') rotated by the body rates over +-dt (right-multiplied: body axes), its
+    3-2-1 angles differenced centrally. Truncation ~ (omega dt)^2 ~ 1e-12 relative at dt = 1e-6 s,
+    round-off ~ 1e-16 / 1e-6 = 1e-10 rad/s: 1e-7 rad/s."""
+    from scipy.spatial.transform import Rotation
+
+    from f16sim.fmus.airframe.core import euler_rates
+
+    rng = np.random.default_rng(7)
+    dt = 1e-6
+    for _ in range(20):
+        phi, theta, psi = rng.uniform(-1.2, 1.2), rng.uniform(-1.2, 1.2), rng.uniform(-3.0, 3.0)
+        rates = rng.uniform(-1.0, 1.0, 3)
+        attitude = Rotation.from_euler("ZYX", [psi, theta, phi])
+        after, before = (attitude * Rotation.from_rotvec(sign * dt * rates) for sign in (1.0, -1.0))
+        (psi1, theta1, phi1), (psi0, theta0, phi0) = after.as_euler("ZYX"), before.as_euler("ZYX")
+        reference = ((phi1 - phi0) / (2 * dt), (theta1 - theta0) / (2 * dt),
+                     math.remainder(psi1 - psi0, 2 * math.pi) / (2 * dt))
+        assert euler_rates(*rates, phi, theta) == pytest.approx(reference, abs=1e-7)

@@ -132,6 +132,14 @@ def euler_321(c11: float, c12: float, c13: float, c23: float, c33: float) -> tup
     return atan2(c23, c33), -asin(max(-1.0, min(1.0, c13))), atan2(c12, c11)
 
 
+def euler_rates(p: float, q: float, r: float, phi: float, theta: float) -> tuple[float, float, float]:
+    """(phi', theta', psi') (rad/s) of the 3-2-1 Euler angles from the body rates p, q, r (rad/s):
+    phi' = p + tan(theta) (q sin phi + r cos phi), theta' = q cos phi - r sin phi,
+    psi' = (q sin phi + r cos phi) / cos theta; singular at theta = +-90 deg."""
+    sf, cf = math.sin(phi), math.cos(phi)
+    return p + math.tan(theta) * (q * sf + r * cf), q * cf - r * sf, (q * sf + r * cf) / math.cos(theta)
+
+
 # -- loads -------------------------------------------------------------------------------------------
 def thrust_loads(ac: Aircraft, thrust: float, nozzle_yaw: float, nozzle_pitch: float
                  ) -> tuple[float, float, float, float, float, float]:

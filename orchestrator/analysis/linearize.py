@@ -43,9 +43,8 @@ import numpy as np
 
 from ...fmus.actuators.core import PADE, TABLE_1, linear_model
 from ...fmus.sensors.core import ACCELEROMETER, GYROSCOPE
-from ...fmus.airframe.core import (DEFAULT_INPUTS, INPUT_NAMES, OUTPUT_NAMES, AirframeModel,
-                                  quaternion_from_euler)
-from .trim import CONTROL_NAMES, TrimResult, air_at
+from ...fmus.airframe.core import OUTPUT_NAMES, AirframeModel, euler_rates, quaternion_from_euler
+from .trim import CONTROL_NAMES, TrimResult, air_at, airframe_inputs
 
 STATE_NAMES = ("u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "x_N", "y_E", "altitude")
 STATE_UNITS = ("m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s", "rad", "rad", "rad", "m", "m", "m")
@@ -113,20 +112,16 @@ class _Airframe:
         self.model = AirframeModel(trim.aircraft, gravity=trim.gravity)
         self.trim = trim
         self.output_index = [OUTPUT_NAMES.index(n) for n in outputs]
-        self.base_inputs = dict(zip(INPUT_NAMES, DEFAULT_INPUTS))
 
     def __call__(self, x, u) -> tuple[np.ndarray, np.ndarray]:
         uu, vv, ww, p, q, r, phi, theta, psi, x_n, y_e, h = (float(v) for v in x)
         air = air_at(h)
-        values = dict(self.base_inputs, density=air.density, speed_of_sound=air.speed_of_sound)
-        values.update(zip(CONTROL_NAMES, (float(v) for v in u)))
         model = self.model
-        model.set_inputs([values[n] for n in INPUT_NAMES])
+        model.set_inputs(airframe_inputs(dict(zip(CONTROL_NAMES, (float(v) for v in u))),
+                                         air.density, air.speed_of_sound))
         model.state = [uu, vv, ww, p, q, r, *quaternion_from_euler(phi, theta, psi), x_n, y_e, -h]
         d = model.derivative(model.state)
-        sf, cf, ct = math.sin(phi), math.cos(phi), math.cos(theta)
-        euler_rates = (p + math.tan(theta) * (q * sf + r * cf), q * cf - r * sf, (q * sf + r * cf) / ct)
-        xdot = np.array([*d[:6], *euler_rates, d[10], d[11], -d[12]])
+        xdot = np.array([*d[:6], *euler_rates(p, q, r, phi, theta), d[10], d[11], -d[12]])
         y = model.output_values()
         return xdot, np.array([y[i] for i in self.output_index])
 

@@ -43,15 +43,15 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
-from ...fmus.actuators.core import TABLE_1, ChannelParameters
+from ...fmus.actuators.core import CHANNEL_NAMES, TABLE_1, ChannelParameters
 from ...fmus.airframe.aircraft import Aircraft, document_aircraft
 from ...fmus.airframe.aircraft_data import F16_DOCUMENT, STANDARD_GRAVITY, AircraftData
-from ...fmus.airframe.core import (DEFAULT_INPUTS, EARTH_RADIUS, INPUT_NAMES, OUTPUT_NAMES,
-                                  AirframeModel, InitialCondition)
-from ...fmus.environment.atmosphere import MAX_ALTITUDE, MIN_ALTITUDE, isa
+from ...fmus.airframe.core import (DEFAULT_INPUTS, INPUT_NAMES, OUTPUT_NAMES, AirframeModel,
+                                  InitialCondition, euler_rates)
+from ...fmus.common.units import DEG
+from ...fmus.environment.atmosphere import MAX_ALTITUDE, MIN_ALTITUDE, geopotential_altitude, isa
 
-DEG = math.pi / 180.0
-CONTROL_NAMES = tuple(p.name for p in TABLE_1)  # aileron, elevator, rudder, nozzle_yaw, nozzle_pitch, thrust
+CONTROL_NAMES = CHANNEL_NAMES  # aileron, elevator, rudder, nozzle_yaw, nozzle_pitch, thrust
 THROTTLE_LIMITS = (0.0, 1.0)  # the airframe's throttle input (an engine model's lever)
 UNKNOWNS = ("alpha", "beta", "phi", "theta", "aileron", "elevator", "rudder", "thrust")  # or throttle
 DEFAULT_ALPHA_MAX = 25.0 * DEG  # the aerodynamic data are linear in alpha: no stall; a stated envelope
@@ -89,7 +89,7 @@ class FlightCondition:
                 raise TrimError(text)
         need(math.isfinite(self.airspeed) and self.airspeed > 0.0,
              f"airspeed = {self.airspeed} m/s: expected a value > 0")
-        H = EARTH_RADIUS * self.altitude / (EARTH_RADIUS + self.altitude)
+        H = geopotential_altitude(self.altitude)
         need(math.isfinite(H) and MIN_ALTITUDE <= H <= MAX_ALTITUDE,
              f"altitude = {self.altitude} m: outside the atmosphere's range "
              f"[{MIN_ALTITUDE}, {MAX_ALTITUDE}] m geopotential")
@@ -158,9 +158,7 @@ class TrimResult:
 
     def inputs(self) -> tuple[float, ...]:
         """The airframe inputs (INPUT_NAMES order) at the trim, still air."""
-        values = dict(zip(INPUT_NAMES, DEFAULT_INPUTS))
-        values.update(self.controls, density=self.density, speed_of_sound=self.speed_of_sound)
-        return tuple(values[n] for n in INPUT_NAMES)
+        return tuple(airframe_inputs(self.controls, self.density, self.speed_of_sound))
 
     def to_dict(self) -> dict:
         c = self.condition
@@ -195,8 +193,18 @@ class TrimResult:
 
 
 def air_at(altitude: float):
-    """ISA at a geometric altitude h (m): H = r0 h / (r0 + h), as the co-simulation converts it."""
-    return isa(EARTH_RADIUS * altitude / (EARTH_RADIUS + altitude))
+    """ISA at a geometric altitude h (m), taken at its geopotential altitude as the co-simulation
+    does (the Airframe's geopotential_altitude output feeds the Environment)."""
+    return isa(geopotential_altitude(altitude))
+
+
+def airframe_inputs(controls: dict[str, float], density: float, speed_of_sound: float) -> list[float]:
+    """The airframe's input vector (INPUT_NAMES order) in still air: the control positions given
+    by name (CONTROL_NAMES and the throttle; rad, N, 0..1), the air's density (kg/m^3) and speed of
+    sound (m/s), every other input at its default (no turbulence, gusts or wind)."""
+    values = dict(zip(INPUT_NAMES, DEFAULT_INPUTS))
+    values.update(controls, density=density, speed_of_sound=speed_of_sound)
+    return [values[n] for n in INPUT_NAMES]
 
 
 def _state(condition: FlightCondition, alpha, beta, phi, theta) -> list[float]:
@@ -238,9 +246,7 @@ class _Equations:
     def evaluate(self, z) -> tuple[list[float], list[float], float]:
         """(state, its 13 derivatives, lateral specific force f_y) at unknowns z."""
         alpha, beta, phi, theta = (float(v) for v in z[:4])
-        values = dict(zip(INPUT_NAMES, DEFAULT_INPUTS))
-        values.update(self.controls(z), density=self.density, speed_of_sound=self.speed_of_sound)
-        self.model.set_inputs([values[n] for n in INPUT_NAMES])
+        self.model.set_inputs(airframe_inputs(self.controls(z), self.density, self.speed_of_sound))
         x = _state(self.c, alpha, beta, phi, theta)
         self.model.state = x
         return x, self.model.derivative(x), self.model.output_values()[_FSY]
@@ -259,9 +265,7 @@ class _Equations:
         phi, theta = z[2], z[3]
         p, q, r = x[3:6]
         # Euler-angle rates from the body rates (3-2-1 kinematics): phi' = theta' = 0, psi' = Omega.
-        phi_dot = p + math.tan(theta) * (q * math.sin(phi) + r * math.cos(phi))
-        theta_dot = q * math.cos(phi) - r * math.sin(phi)
-        psi_dot = (q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta)
+        phi_dot, theta_dot, psi_dot = euler_rates(p, q, r, phi, theta)
         ground_speed = math.hypot(d[10], d[11])
         out = dict(zip(("du_m_s2", "dv_m_s2", "dw_m_s2", "dp_rad_s2", "dq_rad_s2", "dr_rad_s2"), d[:6]))
         out.update(dphi_rad_s=phi_dot, dtheta_rad_s=theta_dot, dpsi_minus_turn_rate_rad_s=psi_dot - c.turn_rate,
