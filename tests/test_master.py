@@ -124,3 +124,32 @@ def test_envelope_stop_condition(fmu_paths):
         StopCondition("Airframe.altitude", lambda h: h > 20.0, "altitude above 20 m")])
     assert result.stop_reason.startswith("stopped at t = ") and "altitude above 20 m" in result.stop_reason
     assert result.signals["Airframe.altitude"][-1] > 20.0 >= result.signals["Airframe.altitude"][-2]
+
+
+def test_the_run_plan_puts_each_component_in_one_piece_on_the_bus_and_in_the_record():
+    """What the loop's vector calls rely on (master.RunPlan): commands first, then each component's
+    live outputs (those read by another, or watched by a stop condition) in one piece, in order;
+    every input's bus position is its source's; the record block's columns follow the same
+    layout with the recorded outputs."""
+    from f16sim.orchestrator.cosim.master import RunPlan
+
+    system = SystemDescription(
+        {"A": "Actuators", "B": "Actuators"},
+        [Connection("Commands.rudder", "A.rudder_cmd"), Connection("Commands.elevator", "A.elevator_cmd"),
+         Connection("A.elevator", "B.elevator_cmd"), Connection("A.rudder", "B.aileron_cmd"),
+         Connection("B.aileron", "A.aileron_cmd")])
+    stop = StopCondition("B.rudder_rate", lambda v: v > 1.0, "rudder too fast")
+    record = {"A": ["rudder", "elevator"], "B": ["aileron"]}
+    plan = RunPlan.of(system, {}, {"rudder": abs, "elevator": abs}, record, [stop], n_steps=10,
+                      step=1e-3, start_time=0.0, decimation=1, stop_on_nan=True, jacobi=False,
+                      progress=None)
+    assert plan.command_names == ("elevator", "rudder")
+    a, b = plan.wiring["A"], plan.wiring["B"]
+    assert (a.live, a.live_first) == (("elevator", "rudder"), 2)
+    assert (b.live, b.live_first) == (("aileron", "rudder_rate"), 4) and plan.bus_size == 6
+    assert a.inputs == ("rudder_cmd", "elevator_cmd", "aileron_cmd") and list(a.sources) == [1, 0, 4]
+    assert b.inputs == ("elevator_cmd", "aileron_cmd") and list(b.sources) == [2, 3]
+    assert plan.checks[0][0] == 5 and plan.checks[0][2] == "rudder too fast"
+    assert plan.signal_names == ("Commands.elevator", "Commands.rudder", "A.rudder", "A.elevator",
+                                 "B.aileron")
+    assert (a.record_first, b.record_first) == (2, 4)

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Callable, Mapping
 
+from ...fmus.actuators.core import CHANNEL_NAMES
 from ...fmus.registry import UnknownFmuError, facade_class
 
 COMMANDS = "Commands"  # pseudo-component: the scenario's open-loop command profiles
@@ -177,7 +178,7 @@ def aircraft_wing_span(airframe_parameters: Mapping[str, object]) -> float:
     return wing_span_from_parameters(airframe_parameters)
 
 
-ACTUATOR_CHANNELS = ("aileron", "elevator", "rudder", "nozzle_yaw", "nozzle_pitch", "thrust")
+ACTUATOR_CHANNELS = CHANNEL_NAMES  # the Actuators FMU's channels (fmus/actuators/core.py, Table 1)
 # The pilot's commands: the six actuator channels, and the throttle, which goes straight to the
 # airframe's engine model (nasa_f16; the document's engine is the thrust channel).
 COMMAND_CHANNELS = ACTUATOR_CHANNELS + ("throttle",)
