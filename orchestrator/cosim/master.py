@@ -92,7 +92,8 @@ class Component(Protocol):
 # addresses computed once (value-reference arrays, the bus, rows of the record block) as ints,
 # which ctypes converts without building an object per call. PYFUNCTYPE: called holding the GIL,
 # where fmpy's binding (CFUNCTYPE) releases it for the call and the suite's FMUs, Python inside,
-# take it straight back; a Python error the FMU leaves set is raised here (caught as a failure).
+# take it straight back. (ctypes would raise a Python error an FMU left set; the suite's export
+# library reports every error as a status and clears it, fmus/export/bridge.c.)
 _SET_OR_GET_REAL = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t,
                                      ctypes.c_void_p)
 _DO_STEP = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int)
@@ -159,35 +160,19 @@ class FmiComponent:
 
         def set_inputs(source: np.ndarray) -> None:
             source.take(sources, out=in_values)
-            try:
-                status = set_real(component, in_refs_at, n_in, in_values_at)
-            except Exception as exc:
-                failed("fmi2SetReal", exc)
-            if status > WARNING:
+            if set_real(component, in_refs_at, n_in, in_values_at) > WARNING:
                 failed("fmi2SetReal")
 
         def step(t: float, h: float) -> None:
-            try:
-                status = do_step(component, t, h, 1)
-            except Exception as exc:
-                failed("fmi2DoStep", exc)
-            if status > WARNING:
+            if do_step(component, t, h, 1) > WARNING:
                 failed("fmi2DoStep")
 
         def get_live() -> None:
-            try:
-                status = get_real(component, live_refs_at, n_live, live_at)
-            except Exception as exc:
-                failed("fmi2GetReal", exc)
-            if status > WARNING:
+            if get_real(component, live_refs_at, n_live, live_at) > WARNING:
                 failed("fmi2GetReal")
 
         def record(row: int) -> None:
-            try:
-                status = get_real(component, rec_refs_at, n_rec, rec_at + row * row_bytes)
-            except Exception as exc:
-                failed("fmi2GetReal", exc)
-            if status > WARNING:
+            if get_real(component, rec_refs_at, n_rec, rec_at + row * row_bytes) > WARNING:
                 failed("fmi2GetReal")
 
         self.set_inputs = set_inputs if n_in else _nothing
@@ -195,10 +180,9 @@ class FmiComponent:
         self.get_live = get_live if n_live else _nothing
         self.record = record if n_rec else _nothing
 
-    def _failed(self, call: str, exc: Exception | None = None) -> NoReturn:
+    def _failed(self, call: str) -> NoReturn:
         errors = self.instance.errors()
-        cause = f"{call} raised {type(exc).__name__}: {exc}" if exc else f"{call} returned an error status"
-        raise StepFailure(self.name, errors[-1] if errors else cause) from exc
+        raise StepFailure(self.name, errors[-1] if errors else f"{call} returned an error status")
 
     def reset(self) -> None:
         """fmi2Reset: back to the state right after instantiation (the suite's FMUs re-create their
