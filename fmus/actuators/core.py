@@ -28,7 +28,6 @@ import numpy as np
 
 from ..common.delay import DelayLine
 from ..common.errors import InputError, ParameterError, check_finite, check_range
-from ..common.lti import zoh
 from ..common.parameters import check_declared, declarations, parameter, required
 from ..common.units import DEG
 
@@ -215,6 +214,8 @@ class ActuatorChannel:
         key = round(dt, 12)
         ad = self._maps.get(key)
         if ad is None:
+            from ..common.lti import zoh  # scipy, imported at the first step: the channel names
+            # and Table 1 are read without it (the system description, scenario validation)
             ad = self._maps[key] = tuple(map(tuple, zoh(self._a, self._b, key)[0].tolist()))
         return ad
 

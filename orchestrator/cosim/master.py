@@ -21,14 +21,13 @@ import signal
 import threading
 import time
 from dataclasses import dataclass, field
-from operator import attrgetter
+from operator import attrgetter, itemgetter
 from pathlib import Path
 from typing import Callable, NoReturn, Protocol
 
 import numpy as np
 
 from ...fmus.registry import facade_class
-from .fmu_instance import FmuError, FmuInstance
 from .system import COMMANDS, BindingError, Connection, SystemDescription, bound_parameters
 
 SCHEMES = ("gauss-seidel", "jacobi")
@@ -44,13 +43,16 @@ class StepFailure(RuntimeError):
 
 
 # -- the components: two kinds, one interface ----------------------------------------------------
+Bus = "np.ndarray | list[float]"  # a run's bus: a float64 array (FMI) or a list (in-process)
+
 @dataclass(frozen=True)
 class Wiring:
     """Where one component's values live during a run (worked out by `RunPlan`).
 
-    The bus is one float64 vector of every value that crosses a connection: the commands first,
-    then each component's live outputs (what others read, what stop conditions watch), so a
-    component writes its live outputs in one piece, bus[live_first : live_first + len(live)].
+    The bus is one vector (of the components' `bus_kind`) of every value that crosses a
+    connection: the commands first, then each component's live outputs (what others read, what
+    stop conditions watch), so a component writes its live outputs in one piece,
+    bus[live_first : live_first + len(live)].
     The record block has one row per recorded sample and the same layout: the commands, then each
     component's recorded outputs in one piece from column record_first.
     """
@@ -67,14 +69,18 @@ class Component(Protocol):
     """What the master needs of a component: an FMU through FMI (`FmiComponent`) or its facade
     class in this process (`InProcessComponent`).
 
-    `bind` prepares the hot loop on a run's bus and record block, after which four calls exist:
+    `bus_kind` is the bus the component binds to: "array" (a float64 numpy array, which an FMU
+    reads and writes in place through its address) or "list" (a Python list of floats, which
+    Python code indexes fastest). `bind` prepares the hot loop on a run's bus and record block,
+    after which four calls exist:
     set_inputs(source) sets the inputs from `source` (the bus, or its copy at t for Jacobi) at the
     wiring's positions; step(t, h) advances one communication step; get_live() writes the live
     outputs into the bus; record(row) writes the recorded outputs into that row of the record block.
     """
 
     name: str
-    set_inputs: Callable[[np.ndarray], None]
+    bus_kind: str  # "array" or "list"
+    set_inputs: Callable[[Bus], None]
     step: Callable[[float, float], None]
     get_live: Callable[[], None]
     record: Callable[[int], None]
@@ -83,7 +89,7 @@ class Component(Protocol):
     def unit_of(self, variable: str) -> str: ...
     def parameter_values(self) -> dict: ...
     def initialize(self, parameters: dict, inputs: dict, start_time: float) -> None: ...
-    def bind(self, wiring: Wiring, bus: np.ndarray, block: np.ndarray) -> None: ...
+    def bind(self, wiring: Wiring, bus: Bus, block: np.ndarray) -> None: ...
     def reset(self) -> None: ...
     def close(self) -> None: ...
 
@@ -110,7 +116,11 @@ class FmiComponent:
     value-reference arrays are built once, reading into and writing from the bus and the record
     block in place (no Python list per call)."""
 
+    bus_kind = "array"
+
     def __init__(self, name: str, fmu_path: Path):
+        from .fmu_instance import FmuInstance  # fmpy: only where an FMU runs, not to validate a scenario
+
         self.name = name
         self.instance = FmuInstance(fmu_path, instance_name=name)
         self.variables = self.instance.variables
@@ -132,6 +142,8 @@ class FmiComponent:
                 for name, value in zip(names, self.instance.get(*names))}
 
     def initialize(self, parameters: dict, inputs: dict, start_time: float) -> None:
+        from .fmu_instance import FmuError
+
         try:
             self.instance.initialize(parameters, inputs, start_time)
         except FmuError as exc:
@@ -204,7 +216,10 @@ class FmiComponent:
 class InProcessComponent:
     """The FMU's facade class called directly in this process (no FMI binary, no ctypes). The
     inputs are set and the outputs read as the f16sim export library does for an FMI call (fmus/export):
-    each Real variable is a plain attribute of the facade, set to a Python float."""
+    each Real variable is a plain attribute of the facade, set to a Python float. The bus is a
+    list: no numpy scalars reach the facade, and list indexing is the fastest Python has."""
+
+    bus_kind = "list"
 
     def __init__(self, name: str, model: str):
         self.name = name
@@ -250,19 +265,19 @@ class InProcessComponent:
         if errors:
             raise StepFailure(self.name, errors[-1])
 
-    def bind(self, wiring: Wiring, bus: np.ndarray, block: np.ndarray) -> None:
+    def bind(self, wiring: Wiring, bus: list, block: np.ndarray) -> None:
         self._binding = (wiring, bus, block)
         s = self.slave
         attributes = vars(s)  # the facade's variables (SuiteSlave: plain instance attributes)
-        inputs, sources = wiring.inputs, wiring.sources
-        live = attrgetter(*wiring.live) if wiring.live else None
-        recorded = attrgetter(*wiring.recorded) if wiring.recorded else None
+        inputs = wiring.inputs
+        gather, live, recorded = (_getter(itemgetter, wiring.sources.tolist()),
+                                  _getter(attrgetter, wiring.live), _getter(attrgetter, wiring.recorded))
         live_span = slice(wiring.live_first, wiring.live_first + len(wiring.live))
         record_span = slice(wiring.record_first, wiring.record_first + len(wiring.recorded))
         do_step, log = s.do_step, s.log_queue
 
-        def set_inputs(source: np.ndarray) -> None:
-            attributes.update(zip(inputs, source[sources].tolist()))
+        def set_inputs(source: list) -> None:
+            attributes.update(zip(inputs, gather(source)))
 
         def step(t: float, h: float) -> None:
             if not do_step(t, h):
@@ -287,6 +302,16 @@ class InProcessComponent:
 
 def _nothing(*args) -> None:
     """The bound call of a component with no inputs, no live or no recorded outputs."""
+
+
+def _getter(kind, keys):
+    """itemgetter or attrgetter of `keys` that returns a tuple for one key too; None for none."""
+    if not keys:
+        return None
+    if len(keys) == 1:
+        single = kind(keys[0])
+        return lambda source: (single(source),)
+    return kind(*keys)
 
 
 # -- the run ---------------------------------------------------------------------------------------
@@ -453,9 +478,12 @@ class RunPlan:
     def bus_size(self) -> int:
         return len(self.command_names) + sum(len(w.live) for w in self.wiring.values())
 
-    def bind(self, components: dict[str, Component]) -> tuple[np.ndarray, "_Recording"]:
+    def bind(self, components: dict[str, Component]) -> tuple[Bus, "_Recording"]:
         """The bus and the record block, allocated once, and every component bound to them."""
-        bus = np.zeros(self.bus_size)
+        kinds = {components[name].bus_kind for name in self.order}
+        if len(kinds) > 1:
+            raise ValueError(f"components of bus kinds {sorted(kinds)} cannot share one bus")
+        bus = [0.0] * self.bus_size if kinds == {"list"} else np.zeros(self.bus_size)
         recording = _Recording(self.n_steps // self.decimation + 2,  # + t0, + a final or stopping
                                len(self.signal_names), len(self.command_names))  # sample off the grid
         for name in self.order:
@@ -474,7 +502,7 @@ class _Recording:
         self.component_records: list[Callable[[int], None]] = []  # set by the loop: the bound
         # calls after initialisation (an in-process component re-binds when it is reset)
 
-    def store(self, t: float, bus: np.ndarray) -> None:
+    def store(self, t: float, bus: Bus) -> None:
         row = self.rows
         self.times[row] = t
         self.data[row, :self.n_commands] = bus[:self.n_commands]
@@ -486,7 +514,7 @@ class _Recording:
         return np.flatnonzero(np.isnan(self.data[self.rows - 1]))
 
 
-def _initialize(plan: RunPlan, components: dict[str, Component], bus: np.ndarray,
+def _initialize(plan: RunPlan, components: dict[str, Component], bus: Bus,
                 parameters: dict[str, dict], consistent: bool) -> dict[str, dict]:
     """Initialise every component; return the parameter values each then holds.
 
@@ -532,7 +560,7 @@ class _Outcome:
     wall_time: float
 
 
-def _loop(plan: RunPlan, components: dict[str, Component], bus: np.ndarray,
+def _loop(plan: RunPlan, components: dict[str, Component], bus: Bus,
           recording: _Recording) -> _Outcome:
     """Step from the initial state to the end or to a stop; every recorded row is kept."""
     t0, h, n_steps, decimation = plan.start_time, plan.step, plan.n_steps, plan.decimation
