@@ -153,3 +153,15 @@ def test_the_run_plan_puts_each_component_in_one_piece_on_the_bus_and_in_the_rec
     assert plan.signal_names == ("Commands.elevator", "Commands.rudder", "A.rudder", "A.elevator",
                                  "B.aileron")
     assert (a.record_first, b.record_first) == (2, 4)
+
+
+def test_importing_the_master_loads_neither_fmpy_nor_scipy():
+    """Scenario validation imports the master (its schemes and stop conditions): fmpy is loaded
+    only where an FMU is instantiated, scipy only at an actuator's first step."""
+    import subprocess
+    import sys
+
+    code = ("import sys, f16sim.orchestrator.cosim.master; "
+            "print(' '.join(m for m in ('fmpy', 'scipy') if m in sys.modules))")
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert loaded.stdout.strip() == ""
