@@ -1,7 +1,8 @@
 """The co-simulation master: steps the components of a SystemDescription at a fixed step.
 
 Two ways to run the same components, in the same order, with the same inputs:
-- `fmi`:         each FMU through fmpy's low-level FMI calls (ctypes arrays built once);
+- `fmi`:         each FMU instantiated through fmpy; the loop calls its fmi2SetReal, fmi2DoStep and
+                 fmi2GetReal directly on whole vectors (every array built once);
 - `monolithic`:  each FMU's facade class instantiated in this process and called directly,
                  without the FMI binary and ctypes: the same Python code, so the results are
                  bit-identical, and the baseline for the FMI overhead.
@@ -12,6 +13,9 @@ Coupling (documented in docs/master.md):
   sees it at t.
 - jacobi: every input sees its source's output at t.
 Commands are evaluated at t and, like every input, held constant over [t, t + h].
+
+A run: `RunPlan.of` (order, bus and record layout, stop checks), `_initialize` (loops closed by
+one extra sweep), `_loop` (the steps), `_result` (the RunResult).
 """
 from __future__ import annotations
 
