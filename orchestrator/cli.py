@@ -28,7 +28,7 @@ import sys
 import textwrap
 from pathlib import Path
 
-from ..fmus import build
+from ..fmus import build, registry
 
 SUMMARY_SIGNALS = [  # (signal, label, to display, unit)
     ("Airframe.airspeed", "airspeed V", 1.0, "m/s"),
@@ -118,7 +118,7 @@ def _describe(args) -> int:
 
     from .run import announce_builds
 
-    names = args.names or list(build.FMU_FOLDERS)
+    names = args.names or list(registry.FMU_FOLDERS)
     if _unknown_fmus("describe", names):
         return 2
     announce_builds(names, args.build_dir, lambda line: print(line, file=sys.stderr, flush=True))
@@ -137,10 +137,10 @@ def _describe(args) -> int:
 
 def _unknown_fmus(command: str, names: list[str]) -> bool:
     """Say so (one line) and return True when a name is not one of the suite's FMUs."""
-    unknown = [n for n in names if n not in build.FMU_FOLDERS]
+    unknown = [n for n in names if n not in registry.FMU_FOLDERS]
     if unknown:
         print(f"f16sim {command}: unknown FMU {', '.join(map(repr, unknown))}; the FMUs: "
-              f"{', '.join(build.FMU_FOLDERS)}", file=sys.stderr)
+              f"{', '.join(registry.FMU_FOLDERS)}", file=sys.stderr)
     return bool(unknown)
 
 
@@ -278,13 +278,13 @@ def main(argv: list[str] | None = None) -> int:
     p.set_defaults(handler=_list)
 
     p = commands.add_parser("describe", help="each FMU's variables, units and ranges")
-    p.add_argument("names", nargs="*", help=f"FMUs (default all: {', '.join(build.FMU_FOLDERS)})")
+    p.add_argument("names", nargs="*", help=f"FMUs (default all: {', '.join(registry.FMU_FOLDERS)})")
     p.add_argument("--build-dir", type=Path, default=build.DEFAULT_BUILD_DIR,
                    help="where FMUs are built (built first if their sources changed; default %(default)s)")
     p.set_defaults(handler=_describe)
 
     p = commands.add_parser("build-fmus", help="build every FMU into a build folder")
-    p.add_argument("names", nargs="*", help=f"FMUs to build (default all: {', '.join(build.FMU_FOLDERS)})")
+    p.add_argument("names", nargs="*", help=f"FMUs to build (default all: {', '.join(registry.FMU_FOLDERS)})")
     p.add_argument("--out", default=str(build.DEFAULT_BUILD_DIR), help="output folder (default %(default)s)")
     p.add_argument("--force", action="store_true", help="rebuild even when up to date")
     p.add_argument("--export-library", choices=("auto", "f16sim", "pythonfmu"), default=None,

@@ -36,7 +36,8 @@ from typing import Callable, Union
 
 import numpy as np
 
-from ..fmus.build import DEFAULT_BUILD_DIR, FMU_FOLDERS, build_fmu
+from ..fmus.build import DEFAULT_BUILD_DIR, build_fmu
+from ..fmus.registry import FMU_FOLDERS
 from .cosim.fmu_instance import FmuError, FmuInstance
 from .scenario.profiles import UNIT_SUFFIXES, Profile, build_profile
 

@@ -17,6 +17,9 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Callable, Mapping
 
+from ...fmus.actuators.core import CHANNEL_NAMES
+from ...fmus.registry import UnknownFmuError, facade_class
+
 COMMANDS = "Commands"  # pseudo-component: the scenario's open-loop command profiles
 
 
@@ -154,11 +157,11 @@ def resolved_parameters(system: SystemDescription,
 
 @lru_cache(maxsize=None)
 def _facade_parameter_defaults(model: str) -> tuple[tuple[str, object], ...]:
-    from ...fmus.build import FMU_FOLDERS
-
-    if model not in FMU_FOLDERS:
-        raise InterfaceError(f"{model!r}: not an FMU of this suite ({', '.join(FMU_FOLDERS)})")
-    slave = _facade(model)(instance_name="parameter-defaults")
+    try:
+        facade = facade_class(model)
+    except UnknownFmuError as exc:
+        raise InterfaceError(str(exc)) from None
+    slave = facade(instance_name="parameter-defaults")
     return tuple((v.name, getattr(slave, v.name)) for v in slave.vars.values()
                  if v.causality.name == "parameter")
 
@@ -168,15 +171,6 @@ def parameter_defaults(model: str) -> dict[str, object]:
     return dict(_facade_parameter_defaults(model))
 
 
-def _facade(model: str):
-    """The pythonfmu facade class of a suite FMU (fmus/<folder>/fmu.py)."""
-    import importlib
-
-    from ...fmus.build import FMU_FOLDERS
-
-    return getattr(importlib.import_module(f"f16sim.fmus.{FMU_FOLDERS[model]}.fmu"), model)
-
-
 def aircraft_wing_span(airframe_parameters: Mapping[str, object]) -> float:
     """The wingspan binding's derivation: b (m) of the aircraft the Airframe parameters select."""
     from ...fmus.airframe.parameters import wing_span_from_parameters
@@ -184,7 +178,7 @@ def aircraft_wing_span(airframe_parameters: Mapping[str, object]) -> float:
     return wing_span_from_parameters(airframe_parameters)
 
 
-ACTUATOR_CHANNELS = ("aileron", "elevator", "rudder", "nozzle_yaw", "nozzle_pitch", "thrust")
+ACTUATOR_CHANNELS = CHANNEL_NAMES  # the Actuators FMU's channels (fmus/actuators/core.py, Table 1)
 # The pilot's commands: the six actuator channels, and the throttle, which goes straight to the
 # airframe's engine model (nasa_f16; the document's engine is the thrust channel).
 COMMAND_CHANNELS = ACTUATOR_CHANNELS + ("throttle",)
@@ -242,12 +236,11 @@ def interface_of(model: str, fmu_path=None) -> dict[str, Port]:
         md = read_model_description(str(fmu_path))
         return {v.name: Port(v.causality, (v.declaredType.unit if v.declaredType is not None and v.unit is None
                                            else v.unit) or "") for v in md.modelVariables}
-    from ...fmus.build import FMU_FOLDERS
-
-    if model not in FMU_FOLDERS:
-        raise InterfaceError(f"controller model {model!r}: not an FMU of this suite "
-                             f"({', '.join(FMU_FOLDERS)}); give its .fmu path")
-    slave = _facade(model)(instance_name="interface-check")
+    try:
+        facade = facade_class(model)
+    except UnknownFmuError as exc:
+        raise InterfaceError(f"controller model {exc}; give its .fmu path") from None
+    slave = facade(instance_name="interface-check")
     return {v.name: Port(v.causality.name, slave.unit_of(v.name) or "") for v in slave.vars.values()}
 
 

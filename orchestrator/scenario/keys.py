@@ -64,7 +64,7 @@ KEYS: dict[str, Key] = {
     "stop.nan": Key("-", True, "true or false", "stop at the first NaN or infinite output"),
     "stop.alpha_max_deg": Key("deg", None, "(0, 180]", "stop when |alpha| exceeds it (absent: no limit)"),
     "stop.load_factor_max": Key("-", None, "> 0", "stop when |load factor| exceeds it (absent: no limit)"),
-    "controller.model": Key("-", "Controller", "an FMU of the suite (fmus/build.py)", "the control law's FMU"),
+    "controller.model": Key("-", "Controller", "an FMU of the suite (fmus/registry.py)", "the control law's FMU"),
     "controller.name": Key("-", "Controller", "a string", "its instance name, in the recorded signal names"),
     "controller.inputs": Key("-", None, 'a table input = "Component.output"',
                              "what each controller input reads (default for model = \"Controller\": "

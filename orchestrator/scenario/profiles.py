@@ -31,9 +31,8 @@ from typing import Callable
 
 import numpy as np
 
+from ...fmus.common.units import DEG
 from .values import ScenarioError, number
-
-DEG = math.pi / 180.0
 
 # Key suffix -> factor to SI and the SI unit.
 UNIT_SUFFIXES: dict[str, tuple[float, str]] = {

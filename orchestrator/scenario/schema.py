@@ -52,7 +52,7 @@ INITIAL_KEYS, TRIM_KEYS, the profiles' and campaigns' keys and the FMUs' paramet
     signals = ["Airframe.alpha"]     # default: every output
 
     [controller]                     # optional: a flight-control FMU between sensors and actuators
-    model = "Controller"             # a suite FMU (fmus/build.py); default "Controller"
+    model = "Controller"             # a suite FMU (fmus/registry.py); default "Controller"
     name = "Controller"              # its instance name; default "Controller"
     inputs = { pitch_rate_measured = "Sensors.angular_rate_y_measured" }   # controller input <- output
     outputs = { elevator_cmd = "Actuators.elevator_cmd" }                   # output -> input it drives
@@ -81,8 +81,8 @@ from dataclasses import dataclass, field
 from importlib.resources import files
 from pathlib import Path
 
-from ...fmus.airframe.core import EARTH_RADIUS, InitialCondition, document_scenario_commands
-from ...fmus.build import FMU_FOLDERS
+from ...fmus.airframe.core import InitialCondition, document_scenario_commands
+from ...fmus.registry import FMU_FOLDERS, facade_class
 from ..cosim.master import SCHEMES, RunResult, StopCondition, simulate
 from ..cosim.system import ACTUATOR_CHANNELS, COMMAND_CHANNELS, COMMAND_UNITS, SystemDescription, f16_system
 from .campaign_spec import CampaignSpec, campaign_spec
@@ -133,9 +133,7 @@ class Scenario:
 
 def _facade_variables(model: str) -> dict:
     """Variables of an FMU (name -> pythonfmu variable) from its facade class, without building."""
-    import importlib
-
-    facade = getattr(importlib.import_module(f"f16sim.fmus.{FMU_FOLDERS[model]}.fmu"), model)
+    facade = facade_class(model)
     return {v.name: v for v in facade(instance_name="scenario-check").vars.values()}
 
 
@@ -373,9 +371,8 @@ def _commands(data: dict, base_dir: Path, airframe_parameters: dict,
     elif base_kind == "document":
         ic = InitialCondition(**{f.removeprefix("initial_"): v for f, v in airframe_parameters.items()
                                  if f.startswith("initial_")})
-        from ...fmus.environment.atmosphere import isa
-        h = -ic.z_D
-        base = document_scenario_commands(isa(EARTH_RADIUS * h / (EARTH_RADIUS + h)).density, initial=ic)
+        from ...fmus.environment.atmosphere import geopotential_altitude, isa
+        base = document_scenario_commands(isa(geopotential_altitude(-ic.z_D)).density, initial=ic)
         base["throttle"] = 0.0  # the document's engine is the thrust channel
     elif base_kind == "zero":
         base = {c: 0.0 for c in COMMAND_CHANNELS}
