@@ -22,8 +22,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from f16sim.fmus.sensors.core import (ACCELEROMETER, GYROSCOPE, SensorAxis,  # noqa: E402
-                                      allan_deviation, ieee952_allan_variance)
+from f16sim.fmus.sensors.core import ACCELEROMETER, GYROSCOPE, SensorAxis  # noqa: E402
+from f16sim.orchestrator.analysis.allan import allan_deviation, ieee952_allan_variance  # noqa: E402
 
 RECORDS = ((1e-3, "1 ms step"), (0.1, "0.1 s sample period"))
 STREAMS = {"accel": 0, "gyro": 3}  # the x axis of each sensor in the IMU

@@ -23,11 +23,14 @@ from f16sim.fmus.sensors.core import (
     GYROSCOPE,
     InertialMeasurementUnit,
     SensorAxis,
+    BiasAndNoise,
     accelerometer,
-    allan_deviation,
+    axis_generator,
+    controllable_canonical_form,
+    gauss_markov_recursion,
     gyroscope,
-    ieee952_allan_variance,
 )
+from f16sim.orchestrator.analysis.allan import allan_deviation, ieee952_allan_variance
 from scipy import signal
 
 H = 1e-3
@@ -379,6 +382,36 @@ def test_any_other_proper_filter_takes_the_general_path_and_equals_scipy(frequen
     np.testing.assert_allclose(measured, expected, rtol=0, atol=1e-12 * amp)
     assert np.ptp(measured[-1000:]) > 0.5 * amp * k_sf * abs(
         signal.freqs(num, den, [2 * math.pi * frequency])[1][0])  # it did respond
+
+@pytest.mark.parametrize("num, den", [
+    (DOCUMENT["accel"]["num"], DOCUMENT["accel"]["den"]), (DOCUMENT["gyro"]["num"], DOCUMENT["gyro"]["den"]),
+    ([2.0, 3.0, 5.0], [7.0, 1.1, 0.3]),  # biproper: D = b0 / a0, C = b_i - b0 a_i
+    ([1.5, -2.0], [0.3, 2.0, 9.0, 4.0]),  # third order, numerator padded
+])
+def test_state_space_form_is_scipy_tf2ss_bit_for_bit(num, den):
+    """The filter's realisation (written out so that the FMU does not import scipy.signal) is the
+    one scipy.signal.tf2ss returns, exactly: the same normalisation and products, so equality."""
+    a, b, c, d = signal.tf2ss(num, den)
+    got_a, got_b, got_c, got_d = controllable_canonical_form(num, den)
+    assert np.array_equal(got_a, a) and np.array_equal(got_b, b)
+    assert got_c == tuple(c[0].tolist()) and got_d == d[0, 0]
+
+
+@pytest.mark.parametrize("sensor", SENSORS)
+@pytest.mark.parametrize("sample_time", [H, 0.1])
+def test_bias_recursion_is_scipy_lfilter_bit_for_bit(sensor, sample_time):
+    """The step path's Gauss-Markov recursion b_m = phi b_(m-1) + drive w_m (a loop, no
+    scipy.signal) equals scipy.signal.lfilter of the same draws from the same state, exactly, over
+    two blocks; and so for a constant bias (tau = inf: phi = 1, drive = 0)."""
+    for params in (SENSORS[sensor], dataclasses.replace(SENSORS[sensor], bias_time_constant=math.inf)):
+        source = BiasAndNoise(axis_generator(5, 1), params, sample_time, 0.004)
+        w = axis_generator(5, 1).standard_normal((2 * source.block_size, 2))[:, 0]
+        expected = signal.lfilter([source.drive], [1.0, -source.phi], w, zi=[source.phi * 0.004])[0]
+        got = np.r_[source.next_block()[0], source.next_block()[0]]
+        assert np.array_equal(got, expected)
+        assert np.array_equal(gauss_markov_recursion(source.phi, source.drive, w.tolist(), 0.004),
+                              expected)
+
 
 # -- 5. reproducibility and the record path ------------------------------------------------------
 def drive(imu: InertialMeasurementUnit, n: int) -> np.ndarray:

@@ -49,7 +49,6 @@ from operator import mul
 
 import numpy as np
 from numpy.random import PCG64, Generator, SeedSequence
-from scipy.signal import lfilter, tf2ss
 
 from ..common.delay import DelayLine
 from ..common.errors import InputError, ParameterError, check_finite, check_range
@@ -133,7 +132,8 @@ class SensorParameters:
         """Raise ParameterError naming the first non-physical parameter; return self if all are fine."""
         n = self.name
         check_declared(ParameterError, self, prefix=f"{n}_")
-        if len(self.numerator) >= len(self.denominator) + 1 or self.denominator[-1] == 0.0:
+        if (len(self.numerator) > len(self.denominator) or self.denominator[0] == 0.0
+                or self.denominator[-1] == 0.0):
             raise ParameterError(f"{n}: H(s) = {self.numerator}/{self.denominator} must be proper "
                                  "with no pole at s = 0")
         return self
@@ -220,22 +220,74 @@ class BiasAndNoise:
         self._last_bias = initial_bias
 
     def next_block(self) -> tuple[np.ndarray, np.ndarray]:
-        """(b_m, n_m) for the next block_size sample instants."""
+        """(b_m, n_m) for the next block_size sample instants (the step path's source)."""
         unit = self._rng.standard_normal((self.block_size, 2))  # rows (w_m, v_m), stream order
-        # b_m = drive w_m + phi b_(m-1): the first-order recursion, state carried across blocks.
-        bias = lfilter([self.drive], [1.0, -self.phi], unit[:, 0], zi=[self.phi * self._last_bias])[0]
-        self._last_bias = float(bias[-1])
-        return bias, self.noise_std * unit[:, 1]
+        bias = gauss_markov_recursion(self.phi, self.drive, unit[:, 0].tolist(), self._last_bias)
+        self._last_bias = bias[-1]
+        return np.array(bias), self.noise_std * unit[:, 1]
 
     def take(self, n_samples: int) -> tuple[np.ndarray, np.ndarray]:
-        """(b_m, n_m) for the next n_samples instants, block by block (the rest of the last block
-        is discarded: use either `take` or `next_block` on one instance, not both)."""
+        """(b_m, n_m) for the next n_samples instants, vectorised for long records (the rest of the
+        last block is discarded: use either `take` or `next_block` on one instance, not both).
+
+        The same blocks as `next_block`, the recursion run by scipy.signal.lfilter: its direct form
+        II transposed computes b_m = (0 w_m - (-phi) b_(m-1)) + drive w_m, i.e. the same two
+        products and one sum as `gauss_markov_recursion`, so the samples are bit for bit the step
+        path's (tests/test_sensors_core.py). Imported here, not at module load: only long records
+        need it, and scipy.signal takes about half a second to import where the FMU starts.
+        """
+        from scipy.signal import lfilter
+
         biases, noises = np.empty(n_samples), np.empty(n_samples)
         for start in range(0, n_samples, self.block_size):
-            bias, noise = self.next_block()
+            unit = self._rng.standard_normal((self.block_size, 2))
+            bias = lfilter([self.drive], [1.0, -self.phi], unit[:, 0], zi=[self.phi * self._last_bias])[0]
+            self._last_bias = float(bias[-1])
             stop = min(start + self.block_size, n_samples)
-            biases[start:stop], noises[start:stop] = bias[:stop - start], noise[:stop - start]
+            biases[start:stop] = bias[:stop - start]
+            noises[start:stop] = self.noise_std * unit[:stop - start, 1]
         return biases, noises
+
+
+def gauss_markov_recursion(phi: float, drive: float, unit_draws: list[float],
+                           last_bias: float) -> list[float]:
+    """b_m = phi b_(m-1) + drive w_m for the draws w_m in order, from b_0 = last_bias (eq 82,
+    exact discretisation: phi = exp(-Ts/tau), drive = sigma_b sqrt(1 - phi^2))."""
+    bias: float = last_bias  # a C double where the module is compiled
+    w: float
+    biases = []
+    for w in unit_draws:
+        bias = phi * bias + drive * w
+        biases.append(bias)
+    return biases
+
+
+def controllable_canonical_form(numerator, denominator
+                                ) -> tuple[np.ndarray, np.ndarray, tuple[float, ...], float]:
+    """(A, B, C, D) of a proper H(s) = numerator/denominator (descending powers of s), x' = A x + B u,
+    y = C x + D u, in controllable canonical form: with the denominator made monic,
+    s^n + a_1 s^(n-1) + ... + a_n, and the numerator padded to b_0 s^n + ... + b_n,
+
+        A = [[-a_1 ... -a_n], [I_(n-1) 0]],   B = [1, 0, ..., 0]^T,   C = [b_i - b_0 a_i],   D = b_0.
+
+    The realisation scipy.signal.tf2ss returns, by the same operations (tests/test_sensors_core.py
+    compares them bit for bit), written out so that the FMU does not import scipy.signal.
+    """
+    den = [float(c) for c in denominator]
+    lead = den[0]
+    if lead == 0.0 or len(numerator) > len(den):
+        raise ValueError(f"H(s) = {tuple(numerator)}/{tuple(denominator)} is not proper with a "
+                         "nonzero leading denominator coefficient")
+    a = [c / lead for c in den[1:]]
+    b = [c / lead for c in numerator]
+    b = [0.0] * (len(den) - len(b)) + b
+    n = len(a)
+    a_matrix = np.zeros((n, n))
+    a_matrix[0, :] = [-c for c in a]
+    a_matrix[1:, :-1] = np.eye(n - 1)
+    b_matrix = np.zeros((n, 1))
+    b_matrix[0, 0] = 1.0
+    return a_matrix, b_matrix, tuple(b[i + 1] - b[0] * a[i] for i in range(n)), b[0]
 
 
 class SensorAxis:
@@ -267,9 +319,8 @@ class SensorAxis:
         self.scale_factor = drawn if scale_factor is None else float(scale_factor)
         initial_bias = params.bias_sigma * self._rng.standard_normal()  # stationary N(0, sigma_b^2)
 
-        a, b, c, d = tf2ss(params.numerator, params.denominator)
+        a, b, self._c, self._d = controllable_canonical_form(params.numerator, params.denominator)
         self._a, self._b = a, b
-        self._c, self._d = tuple(c[0].tolist()), float(d[0, 0])
         self._order = len(self._c)  # number of filter states
         self._check_input(initial_input)
         self._x = np.linalg.solve(a, -b[:, 0] * initial_input).tolist()  # at rest: x' = 0
@@ -422,43 +473,3 @@ class InertialMeasurementUnit:
     def scale_factors(self) -> list[float]:
         """The scale factor K of each axis for this run (-)."""
         return [a.scale_factor for a in self.axes]
-
-
-# -- reference characteristics of the error model (used by the tests and scripts) -----------------
-def ieee952_allan_variance(tau, noise_psd: float, bias_sigma: float, bias_time_constant: float):
-    """Allan variance (unit^2) of white noise of PSD N^2 plus a first-order Gauss-Markov bias.
-
-    IEEE Std 952-1997, Annex C: white noise N^2/tau; exponentially correlated noise of low-frequency
-    PSD (q_c T_c)^2 = 2 sigma_b^2 T_c and correlation time T_c:
-        (q_c T_c)^2 / tau * [1 - T_c/(2 tau) (3 - 4 exp(-tau/T_c) + exp(-2 tau/T_c))].
-    Continuous-time averaging; a record sampled at Ts agrees with it once tau >> Ts.
-    """
-    tau = np.asarray(tau, dtype=float)
-    variance = noise_psd / tau
-    if bias_sigma > 0.0 and math.isfinite(bias_time_constant):
-        x = tau / bias_time_constant
-        # 3 - 4 e^-x + e^-2x = 2x - (2/3)x^3 + ...: written with expm1 to keep digits at small x.
-        bracket = -4.0 * np.expm1(-x) + np.expm1(-2.0 * x)
-        variance = variance + (2.0 * bias_sigma**2 * bias_time_constant / tau
-                               * (1.0 - bracket / (2.0 * x)))
-    return variance
-
-
-def allan_deviation(samples: np.ndarray, sample_time: float, cluster_sizes) -> tuple:
-    """Non-overlapping Allan deviation (IEEE Std 952 eq C.1) of an evenly sampled record.
-
-    For each cluster size m: the record is cut into K = N // m consecutive clusters of m samples,
-    sigma^2(m Ts) = 1/(2 (K - 1)) sum (mean_(j+1) - mean_j)^2. Returns (tau, sigma, K) arrays.
-    """
-    samples = np.asarray(samples, dtype=float)
-    taus, sigmas, counts = [], [], []
-    for m in cluster_sizes:
-        m = int(m)
-        k = len(samples) // m
-        if k < 2:
-            raise ValueError(f"cluster size {m} leaves fewer than two clusters")
-        means = samples[:k * m].reshape(k, m).mean(axis=1)
-        taus.append(m * sample_time)
-        sigmas.append(math.sqrt(0.5 * np.mean(np.diff(means) ** 2)))
-        counts.append(k)
-    return np.array(taus), np.array(sigmas), np.array(counts)
