@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import MISSING, Field, dataclass, field, fields
+from typing import Iterator, NamedTuple
 
 from .errors import ModelError, ParameterError, check_range
 
@@ -108,6 +109,32 @@ def check_declared(error: type[ModelError], owner, prefix: str = "", skip=()) ->
     for name, d in declarations(type(owner)).items():
         if name not in skip:
             d.check(error, prefix + name, getattr(owner, name), d.unit_of(owner))
+
+
+class FmuParameter(NamedTuple):
+    """One FMU parameter as its facade declares it: name, start value and Declaration, with the
+    unit and description read for `owner` (the object whose attributes fill their {braces})."""
+
+    name: str
+    default: object
+    declaration: Declaration
+    owner: object
+
+    @property
+    def unit(self) -> str:
+        return self.declaration.unit_of(self.owner)
+
+    @property
+    def description(self) -> str:
+        return self.declaration.description_of(self.owner)
+
+
+def fmu_parameters(values, prefix: str = "", owner=None) -> Iterator[FmuParameter]:
+    """The declared fields of the dataclass instance `values` as FMU parameters prefix + field, in
+    field order, each with its value in `values` as the default; `owner` fills the braces of units
+    and descriptions (default: `values` itself)."""
+    for name, d in declarations(type(values)).items():
+        yield FmuParameter(prefix + name, getattr(values, name), d, values if owner is None else owner)
 
 
 def with_defaults(component: str, values, defaults: dict) -> dict:

@@ -21,38 +21,52 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..common.errors import InputError, ParameterError, check_finite, check_range
+from ..common.errors import InputError, ParameterError, check_finite
+from ..common.parameters import declarations, parameter
 
 PILOT_CHANNELS = ("aileron", "elevator", "rudder", "nozzle_yaw", "nozzle_pitch", "thrust")
+GAIN_LIMIT = 100.0  # the largest gain accepted: two orders above the defaults, far beyond any design
 
 
-GAIN_UNITS = {"pitch_rate_gain": "s", "pitch_attitude_gain": "1", "pitch_integral_gain": "1/s",
-              "pitch_integral_limit": "rad", "roll_rate_gain": "s", "bank_angle_gain": "1",
-              "yaw_rate_gain": "s"}
+def _gain(default: float, unit: str, description: str):
+    return parameter(default, unit, description, low=0.0, high=GAIN_LIMIT)
 
 
 @dataclass(frozen=True)
 class Gains:
-    """Control-law gains (SI). Defaults derived in README.md from the linear model."""
+    """Control-law gains (SI), each a Controller FMU parameter: default, unit, description, allowed
+    range. Defaults derived in README.md from the linear model."""
 
-    pitch_rate_gain: float = 0.05  # K_q: elevator rad per rad/s of measured pitch rate (s)
-    pitch_attitude_gain: float = 0.5  # K_theta: elevator rad per rad of pitch-attitude error (1)
-    pitch_integral_gain: float = 0.2  # K_i: elevator rad per rad.s of integrated error (1/s)
-    pitch_integral_limit: float = 0.1  # |K_i * integral| bound (rad): anti-windup
-    roll_rate_gain: float = 0.05  # K_p: aileron rad per rad/s of measured roll rate (s)
-    bank_angle_gain: float = 0.5  # K_phi: aileron rad per rad of bank-angle error (1)
-    yaw_rate_gain: float = 0.3  # K_r: rudder rad per rad/s of washed-out measured yaw rate (s)
-    yaw_washout_time_constant: float = 1.0  # T_w (s)
-    bank_angle_reference: float = 0.0  # phi_ref (rad)
+    pitch_rate_gain: float = _gain(  # elevator rad per rad/s of measured pitch rate
+        0.05, "s", "K_q: elevator per measured pitch rate")
+    pitch_attitude_gain: float = _gain(  # elevator rad per rad of pitch-attitude error
+        0.5, "1", "K_theta: elevator per pitch-attitude error")
+    pitch_integral_gain: float = _gain(  # elevator rad per rad.s of integrated error
+        0.2, "1/s", "K_i: elevator per integrated pitch-attitude error")
+    pitch_integral_limit: float = _gain(  # |K_i * integral| bound
+        0.1, "rad", "bound on the integral term of the elevator command (anti-windup)")
+    roll_rate_gain: float = _gain(  # aileron rad per rad/s of measured roll rate
+        0.05, "s", "K_p: aileron per measured roll rate (roll damper)")
+    bank_angle_gain: float = _gain(  # aileron rad per rad of bank-angle error
+        0.5, "1", "K_phi: aileron per bank-angle error (bank-angle hold)")
+    yaw_rate_gain: float = _gain(  # rudder rad per rad/s of washed-out measured yaw rate
+        0.3, "s", "K_r: rudder per washed-out measured yaw rate (yaw damper)")
+    yaw_washout_time_constant: float = parameter(
+        1.0, "s", "T_w: yaw-damper washout time constant", low=1e-3, high=1e3)
+    bank_angle_reference: float = parameter(
+        0.0, "rad", "phi_ref: bank angle held", low=-math.pi / 2, high=math.pi / 2)
 
     def validate(self) -> Gains:
-        for name, unit in GAIN_UNITS.items():
-            check_range(ParameterError, name, getattr(self, name), 0.0, 100.0, unit)
-        check_range(ParameterError, "yaw_washout_time_constant", self.yaw_washout_time_constant,
-                    1e-3, 1e3, "s")
-        check_range(ParameterError, "bank_angle_reference", self.bank_angle_reference,
-                    -math.pi / 2, math.pi / 2, "rad")
+        """Raise ParameterError naming the first gain out of range (by its FMU parameter name)."""
+        for name, d in declarations(Gains).items():
+            d.check(ParameterError, PARAMETER_NAMES[name], getattr(self, name))
         return self
+
+
+# The Controller FMU parameter of each Gains field: the field's own name, except phi_ref's, since
+# `bank_angle_reference` is the FMU output that reports the reference held.
+PARAMETER_NAMES = {name: name for name in declarations(Gains)} | {
+    "bank_angle_reference": "bank_angle_reference_value"}
 
 
 @dataclass

@@ -5,26 +5,19 @@ Variables:
           bank_angle, pitch_attitude (rad); pilot_<c> for the six actuator channels (rad; thrust N)
 - outputs <c>_cmd (rad; thrust N): the actuator commands; pitch_attitude_reference,
           bank_angle_reference (rad): the references held
-- parameters: the gains of core.Gains (README.md)
+- parameters: the gains of core.Gains (README.md), declared once there; parameters.py lists
+  them under their FMU names
 Every input is required: a system that leaves one unconnected is refused (orchestrator/cosim/system.py).
 """
 from __future__ import annotations
 
 from ..common.fmi_frame import SuiteSlave
-from .core import GAIN_UNITS, PILOT_CHANNELS, ControlLaw, Gains, Measurements
+from .core import PILOT_CHANNELS, ControlLaw, Measurements
+from .parameters import PARAMETER_DEFAULTS, PARAMETERS, gains_from_parameters
 
 RATE_INPUTS = {"roll_rate_measured": "roll_rate", "pitch_rate_measured": "pitch_rate",
                "yaw_rate_measured": "yaw_rate"}
 ATTITUDE_INPUTS = ("bank_angle", "pitch_attitude")
-_GAIN_TEXT = {
-    "pitch_rate_gain": "K_q: elevator per measured pitch rate",
-    "pitch_attitude_gain": "K_theta: elevator per pitch-attitude error",
-    "pitch_integral_gain": "K_i: elevator per integrated pitch-attitude error",
-    "pitch_integral_limit": "bound on the integral term of the elevator command (anti-windup)",
-    "roll_rate_gain": "K_p: aileron per measured roll rate (roll damper)",
-    "bank_angle_gain": "K_phi: aileron per bank-angle error (bank-angle hold)",
-    "yaw_rate_gain": "K_r: rudder per washed-out measured yaw rate (yaw damper)",
-}
 
 
 def channel_unit(channel: str) -> str:
@@ -52,19 +45,13 @@ class Controller(SuiteSlave):
         self.declare_output("pitch_attitude_reference", 0.0, "rad",
                             "pitch attitude held (captured at engagement: initialisation)")
         self.declare_output("bank_angle_reference", 0.0, "rad", "bank angle held")
-        defaults = Gains()
-        for name, unit in GAIN_UNITS.items():
-            self.declare_parameter(name, getattr(defaults, name), unit, _GAIN_TEXT[name], min=0.0)
-        self.declare_parameter("yaw_washout_time_constant", defaults.yaw_washout_time_constant, "s",
-                               "T_w: yaw-damper washout time constant", min=1e-3)
-        self.declare_parameter("bank_angle_reference_value", defaults.bank_angle_reference, "rad",
-                               "phi_ref: bank angle held", min=-1.5708, max=1.5708)
+        for q in PARAMETERS:  # declared once, as the fields of core.Gains (see parameters.py)
+            self.declare_parameter(q.name, q.default, q.unit, q.description,
+                                   min=q.declaration.fmi_min, max=q.declaration.fmi_max)
 
     def initialize_model(self) -> None:
-        fields = {name: float(getattr(self, name)) for name in GAIN_UNITS}
-        self._law = ControlLaw(Gains(**fields,
-                                     yaw_washout_time_constant=float(self.yaw_washout_time_constant),
-                                     bank_angle_reference=float(self.bank_angle_reference_value)))
+        self._law = ControlLaw(gains_from_parameters({name: getattr(self, name)
+                                                      for name in PARAMETER_DEFAULTS}))
         # Engaged at initialisation on the initial inputs: the attitude then is the one held.
         self._law.engage(self._measurements())
         self._publish({c: getattr(self, f"pilot_{c}") for c in PILOT_CHANNELS})

@@ -51,11 +51,10 @@ import numpy as np
 from numpy.random import PCG64, Generator, SeedSequence
 
 from ..common.delay import DelayLine
-from ..common.errors import InputError, ParameterError, check_finite, check_range
-from ..common.parameters import check_declared, required
+from ..common.errors import InputError, ParameterError, check_finite
+from ..common.parameters import check_declared, declared, parameter, required
 from ..common.lti import zoh
 
-INF = math.inf
 AXES = ("x", "y", "z")
 DEFAULT_SEED = 10
 DEFAULT_BLOCK_SIZE = 4096  # noise pairs drawn per block and axis
@@ -139,14 +138,71 @@ class SensorParameters:
         return self
 
 
-# Section 10.3 dynamics (eqs 87, 89): the defaults of accelerometer() and gyroscope() and of the
-# Sensors FMU's accel_wn, accel_zeta, gyro_time_constant.
-ACCEL_WN = 100.0  # rad/s
-ACCEL_ZETA = 0.7  # -
-GYRO_TIME_CONSTANT = 0.01  # s
+@dataclass(frozen=True)
+class AccelerometerFilter:
+    """The accelerometer's dynamics H(s) = wn^2 / (s^2 + 2 zeta wn s + wn^2) (eq 87); the fields are
+    the Sensors FMU parameters accel_<field>, section 10.3.1 defaults."""
+
+    wn: float = parameter(100.0, "rad/s", "accelerometer natural frequency wn (eq 87, section "
+                          "10.3.1)", low=0.0, low_open=True, high_open=True)
+    zeta: float = parameter(0.7, "1", "accelerometer damping ratio zeta (eq 87, section 10.3.1)",
+                            low=0.0, low_open=True, high_open=True)
+
+    def validate(self) -> "AccelerometerFilter":
+        check_declared(ParameterError, self, prefix="accel_")
+        return self
+
+    def transfer_function(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """(numerator, denominator) of H(s), descending powers of s."""
+        w2 = self.wn * self.wn
+        return (w2,), (1.0, 2.0 * self.zeta * self.wn, w2)
 
 
-def accelerometer(wn: float = ACCEL_WN, zeta: float = ACCEL_ZETA,
+@dataclass(frozen=True)
+class GyroscopeFilter:
+    """The gyroscope's dynamics H(s) = 1 / (tau_d s + 1) (eq 89); the field is the Sensors FMU
+    parameter gyro_time_constant, section 10.3.2 default."""
+
+    time_constant: float = parameter(0.01, "s", "gyroscope dynamics time constant tau_gyro,d (eq 89, "
+                                     "section 10.3.2)", low=0.0, low_open=True, high_open=True)
+
+    def validate(self) -> "GyroscopeFilter":
+        check_declared(ParameterError, self, prefix="gyro_")
+        return self
+
+    def transfer_function(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """(numerator, denominator) of H(s), descending powers of s."""
+        return (1.0,), (self.time_constant, 1.0)
+
+
+@dataclass(frozen=True)
+class ExplicitScaleFactors:
+    """One sensor's scale factors K per body axis when they are set rather than drawn: the Sensors
+    FMU parameters <sensor>_scale_factor_<axis> ({name} in a description is the sensor's name)."""
+
+    x: float = parameter(1.0, "1", "{name}: scale factor K of axis x, used when "
+                         "use_explicit_scale_factor is true", low=0.0, low_open=True, high_open=True)
+    y: float = parameter(1.0, "1", "{name}: scale factor K of axis y, used when "
+                         "use_explicit_scale_factor is true", low=0.0, low_open=True, high_open=True)
+    z: float = parameter(1.0, "1", "{name}: scale factor K of axis z, used when "
+                         "use_explicit_scale_factor is true", low=0.0, low_open=True, high_open=True)
+
+
+@dataclass(frozen=True)
+class ImuSettings:
+    """The IMU-wide Sensors FMU parameters, under their own names."""
+
+    seed: int = parameter(DEFAULT_SEED, "1", "seed of the random streams (scale factors, biases, "
+                          "noise); the same seed gives bit-identical outputs", low=0, high=MAX_SEED)
+    use_explicit_scale_factor: bool = parameter(
+        False, "1", "false: each axis's scale factor is drawn once per run, uniform in 1 +- "
+        "<sensor>_scale_factor_tolerance; true: <sensor>_scale_factor_<axis>")
+    output_sample_period: float = parameter(
+        0.0, "s", "sample period of the outputs (sample and hold), a whole multiple of the step; 0: "
+        "every step", low=0.0, high_open=True)
+
+
+def accelerometer(wn: float = AccelerometerFilter.wn, zeta: float = AccelerometerFilter.zeta,
                   scale_factor_tolerance: float = 0.005, bias_time_constant: float = 300.0,
                   bias_sigma: float = 0.01,
                   noise_psd: float = ACCEL_NOISE_DENSITY**2,
@@ -155,25 +211,22 @@ def accelerometer(wn: float = ACCEL_WN, zeta: float = ACCEL_ZETA,
 
     wn (rad/s), zeta (-), tolerance (-), tau_b (s), sigma_b (m/s^2), PSD (m^2/s^3), delay (s).
     """
-    check_range(ParameterError, "accel_wn", wn, 0.0, INF, "rad/s", low_open=True, high_open=True)
-    check_range(ParameterError, "accel_zeta", zeta, 0.0, INF, "1", low_open=True, high_open=True)
-    w2 = wn * wn
-    return SensorParameters("accel", "specific_force", "m/s2", (w2,), (1.0, 2.0 * zeta * wn, w2),
+    numerator, denominator = AccelerometerFilter(wn, zeta).validate().transfer_function()
+    return SensorParameters("accel", "specific_force", "m/s2", numerator, denominator,
                             scale_factor_tolerance, bias_time_constant, bias_sigma, noise_psd,
                             delay).validate()
 
 
-def gyroscope(time_constant: float = GYRO_TIME_CONSTANT, scale_factor_tolerance: float = 0.002,
-              bias_time_constant: float = 300.0, bias_sigma: float = 0.001,
-              noise_psd: float = GYRO_NOISE_DENSITY**2,
+def gyroscope(time_constant: float = GyroscopeFilter.time_constant,
+              scale_factor_tolerance: float = 0.002, bias_time_constant: float = 300.0,
+              bias_sigma: float = 0.001, noise_psd: float = GYRO_NOISE_DENSITY**2,
               delay: float = DEFAULT_DELAY) -> SensorParameters:
     """Gyroscope chain, section 10.3.2 defaults: H = 1/(tau_d s + 1) (eq 89).
 
     tau_d (s), tolerance (-), tau_b (s), sigma_b (rad/s), PSD (rad^2/s), delay (s).
     """
-    check_range(ParameterError, "gyro_time_constant", time_constant, 0.0, INF, "s",
-                low_open=True, high_open=True)
-    return SensorParameters("gyro", "angular_rate", "rad/s", (1.0,), (time_constant, 1.0),
+    numerator, denominator = GyroscopeFilter(time_constant).validate().transfer_function()
+    return SensorParameters("gyro", "angular_rate", "rad/s", numerator, denominator,
                             scale_factor_tolerance, bias_time_constant, bias_sigma, noise_psd,
                             delay).validate()
 
@@ -184,7 +237,7 @@ GYROSCOPE = gyroscope()
 
 def axis_generator(seed: int, stream: int) -> Generator:
     """The random stream of axis number `stream` (0..5) for the run seed `seed`."""
-    check_range(ParameterError, "seed", seed, 0, MAX_SEED, "")
+    declared(ImuSettings, "seed").check(ParameterError, "seed", seed)
     return Generator(PCG64(SeedSequence(int(seed), spawn_key=(stream,))))
 
 
@@ -308,14 +361,14 @@ class SensorAxis:
         self.params = params.validate()
         self.axis = axis
         self.input_name = f"{params.quantity}_{axis}"
-        self.sample_period = check_range(ParameterError, "output_sample_period", sample_period,
-                                         0.0, INF, "s", high_open=True)
+        self.sample_period = declared(ImuSettings, "output_sample_period").check(
+            ParameterError, "output_sample_period", sample_period)
         self.block_size = block_size
         self._rng = axis_generator(seed, stream)
         drawn = 1.0 + params.scale_factor_tolerance * self._rng.uniform(-1.0, 1.0)
         if scale_factor is not None:
-            check_range(ParameterError, f"{params.name}_scale_factor_{axis}", scale_factor,
-                        0.0, INF, "1", low_open=True, high_open=True)
+            declared(ExplicitScaleFactors, axis).check(ParameterError,
+                                                       f"{params.name}_scale_factor_{axis}", scale_factor)
         self.scale_factor = drawn if scale_factor is None else float(scale_factor)
         initial_bias = params.bias_sigma * self._rng.standard_normal()  # stationary N(0, sigma_b^2)
 
