@@ -25,12 +25,17 @@ import matplotlib
 matplotlib.use("Agg")  # files only; no display needed
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 RAD_UNITS = {"rad": "deg", "rad/s": "deg/s"}
 DPI = 110
 # Envelope buckets per line: a 4.2-inch panel at 110 dpi is about 400 pixels wide, so 1000
 # buckets (2000 points, min and max of each) leave more than two points per pixel column.
 ENVELOPE_BUCKETS = 1000
+# One style for every plot, in force while the figures are built and drawn: a grid on every panel
+# (set per panel after the fact, it visits each of the panel's ticks again).
+STYLE = {"axes.grid": True, "grid.alpha": 0.3}
+Y_TICKS = 5  # at most Y_TICKS + 1 ticks on a y axis: enough to read a 1.6-inch panel
 
 DOCUMENT_FIGURES = [  # (file, signal, title) as the document's section 12
     ("fig06_alpha.png", "Airframe.alpha", "Angle of attack (document fig. 6)"),
@@ -113,6 +118,22 @@ def _label_bottom_panels(axes: np.ndarray, used: int) -> None:
             axes[last, column].tick_params(labelbottom=True)
 
 
+class TicksInView(MaxNLocator):
+    """The round tick values matplotlib's default locator chooses (steps 1, 2, 2.5, 5, 10), only
+    those inside the view. matplotlib builds a tick (three lines and two texts) for every value the
+    locator returns, also for the one beyond each end of the axis that is never drawn, and building
+    and drawing ticks is half of a sheet's drawing time."""
+
+    def __init__(self, nbins):
+        super().__init__(nbins=nbins, steps=[1, 2, 2.5, 5, 10])
+
+    def tick_values(self, vmin: float, vmax: float) -> np.ndarray:
+        ticks = super().tick_values(vmin, vmax)
+        low, high = min(vmin, vmax), max(vmin, vmax)
+        margin = 1e-10 * (high - low)  # a tick on an end, rounded, is still inside
+        return ticks[(ticks >= low - margin) & (ticks <= high + margin)]
+
+
 def _grid(rows: int, columns: int, panel=(3.6, 1.6), left=0.8, right=0.25, top=0.75, bottom=0.75,
           wspace=0.8, hspace=0.5, **shared):
     """A figure of rows x columns panels placed in inches (panel size and margins). A fixed layout:
@@ -122,6 +143,9 @@ def _grid(rows: int, columns: int, panel=(3.6, 1.6), left=0.8, right=0.25, top=0
     fig, axes = plt.subplots(rows, columns, figsize=(width, height), squeeze=False, **shared)
     fig.subplots_adjust(left=left / width, right=1 - right / width, bottom=bottom / height,
                         top=1 - top / height, wspace=wspace / panel[0], hspace=hspace / panel[1])
+    for ax in axes.flat:
+        ax.xaxis.set_major_locator(TicksInView(nbins="auto"))
+        ax.yaxis.set_major_locator(TicksInView(nbins=Y_TICKS))
     return fig, axes
 
 
@@ -143,7 +167,8 @@ def _panel_title(ax, text: str) -> None:
 
 
 def _save(fig, path: Path) -> None:
-    fig.savefig(path, dpi=DPI)
+    # zlib level 3 instead of PIL's 6: a third less encoding time for files 7 % larger.
+    fig.savefig(path, dpi=DPI, pil_kwargs={"compress_level": 3})
     plt.close(fig)
 
 
@@ -165,7 +190,6 @@ def _sheet(path: Path, time, signals, units, groups, title, columns=3, note="") 
             if labels:
                 legend.setdefault(labels[names.index(name)], line)
         _panel_title(ax, axis_label(quantity, unit))
-        ax.grid(True, alpha=0.3)
         if note:
             ax.text(0.5, 0.75, note, transform=ax.transAxes, ha="center", va="center", fontsize=11,
                     color="tab:red", bbox=dict(facecolor="white", edgecolor="tab:red"))
@@ -252,8 +276,6 @@ def _actuators(path: Path, time, signals, units, title: str, aircraft: str) -> b
         _line(ax_row[1], time, thrust, color="tab:green", linewidth=1.4)
         ax_row[1].set_ylabel(axis_label("engine thrust |T|", "kN"), fontsize=9)
         ax_row[2].set_visible(False)
-    for ax in axes.flat:
-        ax.grid(True, alpha=0.3)
     _panel_title(axes[0, 0], "whole run")
     if rows:
         _panel_title(axes[0, 1], f"zoom {window[0]:.2f}-{window[1]:.2f} s")
@@ -305,8 +327,6 @@ def _sensors(path: Path, time, signals, units, title: str) -> bool:
         for column in range(len(group), 3):
             axes[2 * g, column].set_visible(False)
             axes[2 * g + 1, column].set_visible(False)
-    for ax in axes.flat:
-        ax.grid(True, alpha=0.3)
     _label_bottom_panels(axes, axes.size)
     _legend(fig, legend)
     _title(fig, f"IMU readings vs truth  {title}")
@@ -321,7 +341,11 @@ def write_plots(folder: Path, time: np.ndarray, signals: dict[str, np.ndarray],
     `title` names the run (the scenario's name); `aircraft` is the Airframe's data set, which
     decides whether the engine is the thrust channel ("document") or the throttle ("nasa_f16").
     """
-    folder = Path(folder)
+    with plt.rc_context(STYLE):
+        return _write_plots(Path(folder), time, signals, units, title, aircraft)
+
+
+def _write_plots(folder: Path, time, signals, units, title: str, aircraft: str) -> list[Path]:
     written = []
     for file, name, caption in DOCUMENT_FIGURES:
         if name in signals:
@@ -331,7 +355,6 @@ def write_plots(folder: Path, time: np.ndarray, signals: dict[str, np.ndarray],
             _panel_title(ax, f"{caption}  {title}")
             ax.set_ylabel(axis_label(QUANTITIES[name], unit))
             ax.set_xlabel("time (s)")
-            ax.grid(True, alpha=0.3)
             _save(fig, folder / file)
             written.append(folder / file)
     if _sheet(folder / "states.png", time, signals, units,

@@ -16,6 +16,7 @@ import csv
 import json
 import os
 import re
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -47,16 +48,20 @@ def write_run(folder: Path, result: RunResult, info: dict) -> Path:
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     names = list(result.signals)
-    with open(folder / "timeseries.csv", "w", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(["time", *names])
-        writer.writerow(["s", *(result.units.get(n, "") for n in names)])
-        columns = np.column_stack([result.time, *(result.signals[n] for n in names)]) if names else \
-            result.time[:, None]
-        writer.writerows(columns.tolist())
-    savemat(folder / "timeseries.mat",
-            {"time": result.time, **{mat_name(n): result.signals[n] for n in names}},
-            do_compression=True)
+    # The .mat file is written beside the CSV, in a thread: most of its time is zlib compressing,
+    # which runs without the GIL, while the CSV's float formatting holds it.
+    with ThreadPoolExecutor(max_workers=1) as mat_writer:
+        mat = mat_writer.submit(savemat, folder / "timeseries.mat",
+                                {"time": result.time, **{mat_name(n): result.signals[n] for n in names}},
+                                do_compression=True)
+        with open(folder / "timeseries.csv", "w", newline="") as f:
+            writer = csv.writer(f)
+            writer.writerow(["time", *names])
+            writer.writerow(["s", *(result.units.get(n, "") for n in names)])
+            columns = np.column_stack([result.time, *(result.signals[n] for n in names)]) if names \
+                else result.time[:, None]
+            _write_rows(f, columns)
+        mat.result()  # raises what savemat raised
     summary = {
         "stop_reason": result.stop_reason,
         "failed": result.failed,
@@ -69,6 +74,15 @@ def write_run(folder: Path, result: RunResult, info: dict) -> Path:
     }
     (folder / "run.json").write_text(json.dumps(summary, indent=2, default=str))
     return folder
+
+
+def _write_rows(f, columns: np.ndarray, rows_per_write: int = 4096) -> None:
+    """The samples as csv.writer writes them, byte for byte: each float's repr, comma-separated,
+    CRLF line ends. Joined directly: a float's repr never needs quoting, and the writer's per-field
+    quoting checks cost a third of the time. A few thousand rows per write keep the memory small."""
+    for start in range(0, len(columns), rows_per_write):
+        f.writelines([",".join(map(repr, row)) + "\r\n"
+                      for row in columns[start:start + rows_per_write].tolist()])
 
 
 def prepare_run_folder(folder: Path, scenario_name: str) -> None:
