@@ -268,3 +268,27 @@ def test_the_envelope_keeps_every_extreme_and_the_picture():
         assert v[inside].min() == values[start:start + 100].min()
     short = np.arange(100.0)
     assert plots.envelope(short, short)[1] is short  # nothing to thin out
+
+
+def test_ticks_are_the_default_round_values_inside_each_panel(tmp_path, drawn):
+    """matplotlib builds a tick for every value its locator returns, drawn or not; the plots' locator
+    (plots.TicksInView) returns only those inside the panel. On the time axis they are exactly the
+    ticks of matplotlib's default locator that fall inside the panel (the picture is unchanged); on
+    a y axis at most Y_TICKS + 1, inside the panel; and no tick is built beyond those."""
+    from matplotlib.ticker import AutoLocator
+
+    signals, units = run_signals()
+    plots.write_plots(tmp_path, TIME, signals, units)
+    for name, fig in drawn.items():
+        fig.canvas.draw()
+        for ax in visible_axes(fig):
+            low, high = ax.get_xlim()
+            default = AutoLocator()
+            default.set_axis(ax.xaxis)
+            expected = default.tick_values(low, high)
+            assert np.array_equal(ax.get_xticks(), expected[(expected >= low) & (expected <= high)]), name
+            y_low, y_high = sorted(ax.get_ylim())
+            y = ax.get_yticks()
+            assert 2 <= len(y) <= plots.Y_TICKS + 1 and y.min() >= y_low and y.max() <= y_high, name
+            assert len(ax.xaxis.majorTicks) == len(ax.get_xticks()), name
+            assert len(ax.yaxis.majorTicks) == len(y), name
