@@ -49,14 +49,12 @@ from operator import mul
 
 import numpy as np
 from numpy.random import PCG64, Generator, SeedSequence
-from scipy.signal import lfilter, tf2ss
 
 from ..common.delay import DelayLine
-from ..common.errors import InputError, ParameterError, check_finite, check_range
-from ..common.parameters import check_declared, required
+from ..common.errors import InputError, ParameterError, check_finite
+from ..common.parameters import check_declared, declared, parameter, required
 from ..common.lti import zoh
 
-INF = math.inf
 AXES = ("x", "y", "z")
 DEFAULT_SEED = 10
 DEFAULT_BLOCK_SIZE = 4096  # noise pairs drawn per block and axis
@@ -133,20 +131,78 @@ class SensorParameters:
         """Raise ParameterError naming the first non-physical parameter; return self if all are fine."""
         n = self.name
         check_declared(ParameterError, self, prefix=f"{n}_")
-        if len(self.numerator) >= len(self.denominator) + 1 or self.denominator[-1] == 0.0:
+        if (len(self.numerator) > len(self.denominator) or self.denominator[0] == 0.0
+                or self.denominator[-1] == 0.0):
             raise ParameterError(f"{n}: H(s) = {self.numerator}/{self.denominator} must be proper "
                                  "with no pole at s = 0")
         return self
 
 
-# Section 10.3 dynamics (eqs 87, 89): the defaults of accelerometer() and gyroscope() and of the
-# Sensors FMU's accel_wn, accel_zeta, gyro_time_constant.
-ACCEL_WN = 100.0  # rad/s
-ACCEL_ZETA = 0.7  # -
-GYRO_TIME_CONSTANT = 0.01  # s
+@dataclass(frozen=True)
+class AccelerometerFilter:
+    """The accelerometer's dynamics H(s) = wn^2 / (s^2 + 2 zeta wn s + wn^2) (eq 87); the fields are
+    the Sensors FMU parameters accel_<field>, section 10.3.1 defaults."""
+
+    wn: float = parameter(100.0, "rad/s", "accelerometer natural frequency wn (eq 87, section "
+                          "10.3.1)", low=0.0, low_open=True, high_open=True)
+    zeta: float = parameter(0.7, "1", "accelerometer damping ratio zeta (eq 87, section 10.3.1)",
+                            low=0.0, low_open=True, high_open=True)
+
+    def validate(self) -> "AccelerometerFilter":
+        check_declared(ParameterError, self, prefix="accel_")
+        return self
+
+    def transfer_function(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """(numerator, denominator) of H(s), descending powers of s."""
+        w2 = self.wn * self.wn
+        return (w2,), (1.0, 2.0 * self.zeta * self.wn, w2)
 
 
-def accelerometer(wn: float = ACCEL_WN, zeta: float = ACCEL_ZETA,
+@dataclass(frozen=True)
+class GyroscopeFilter:
+    """The gyroscope's dynamics H(s) = 1 / (tau_d s + 1) (eq 89); the field is the Sensors FMU
+    parameter gyro_time_constant, section 10.3.2 default."""
+
+    time_constant: float = parameter(0.01, "s", "gyroscope dynamics time constant tau_gyro,d (eq 89, "
+                                     "section 10.3.2)", low=0.0, low_open=True, high_open=True)
+
+    def validate(self) -> "GyroscopeFilter":
+        check_declared(ParameterError, self, prefix="gyro_")
+        return self
+
+    def transfer_function(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """(numerator, denominator) of H(s), descending powers of s."""
+        return (1.0,), (self.time_constant, 1.0)
+
+
+@dataclass(frozen=True)
+class ExplicitScaleFactors:
+    """One sensor's scale factors K per body axis when they are set rather than drawn: the Sensors
+    FMU parameters <sensor>_scale_factor_<axis> ({name} in a description is the sensor's name)."""
+
+    x: float = parameter(1.0, "1", "{name}: scale factor K of axis x, used when "
+                         "use_explicit_scale_factor is true", low=0.0, low_open=True, high_open=True)
+    y: float = parameter(1.0, "1", "{name}: scale factor K of axis y, used when "
+                         "use_explicit_scale_factor is true", low=0.0, low_open=True, high_open=True)
+    z: float = parameter(1.0, "1", "{name}: scale factor K of axis z, used when "
+                         "use_explicit_scale_factor is true", low=0.0, low_open=True, high_open=True)
+
+
+@dataclass(frozen=True)
+class ImuSettings:
+    """The IMU-wide Sensors FMU parameters, under their own names."""
+
+    seed: int = parameter(DEFAULT_SEED, "1", "seed of the random streams (scale factors, biases, "
+                          "noise); the same seed gives bit-identical outputs", low=0, high=MAX_SEED)
+    use_explicit_scale_factor: bool = parameter(
+        False, "1", "false: each axis's scale factor is drawn once per run, uniform in 1 +- "
+        "<sensor>_scale_factor_tolerance; true: <sensor>_scale_factor_<axis>")
+    output_sample_period: float = parameter(
+        0.0, "s", "sample period of the outputs (sample and hold), a whole multiple of the step; 0: "
+        "every step", low=0.0, high_open=True)
+
+
+def accelerometer(wn: float = AccelerometerFilter.wn, zeta: float = AccelerometerFilter.zeta,
                   scale_factor_tolerance: float = 0.005, bias_time_constant: float = 300.0,
                   bias_sigma: float = 0.01,
                   noise_psd: float = ACCEL_NOISE_DENSITY**2,
@@ -155,25 +211,22 @@ def accelerometer(wn: float = ACCEL_WN, zeta: float = ACCEL_ZETA,
 
     wn (rad/s), zeta (-), tolerance (-), tau_b (s), sigma_b (m/s^2), PSD (m^2/s^3), delay (s).
     """
-    check_range(ParameterError, "accel_wn", wn, 0.0, INF, "rad/s", low_open=True, high_open=True)
-    check_range(ParameterError, "accel_zeta", zeta, 0.0, INF, "1", low_open=True, high_open=True)
-    w2 = wn * wn
-    return SensorParameters("accel", "specific_force", "m/s2", (w2,), (1.0, 2.0 * zeta * wn, w2),
+    numerator, denominator = AccelerometerFilter(wn, zeta).validate().transfer_function()
+    return SensorParameters("accel", "specific_force", "m/s2", numerator, denominator,
                             scale_factor_tolerance, bias_time_constant, bias_sigma, noise_psd,
                             delay).validate()
 
 
-def gyroscope(time_constant: float = GYRO_TIME_CONSTANT, scale_factor_tolerance: float = 0.002,
-              bias_time_constant: float = 300.0, bias_sigma: float = 0.001,
-              noise_psd: float = GYRO_NOISE_DENSITY**2,
+def gyroscope(time_constant: float = GyroscopeFilter.time_constant,
+              scale_factor_tolerance: float = 0.002, bias_time_constant: float = 300.0,
+              bias_sigma: float = 0.001, noise_psd: float = GYRO_NOISE_DENSITY**2,
               delay: float = DEFAULT_DELAY) -> SensorParameters:
     """Gyroscope chain, section 10.3.2 defaults: H = 1/(tau_d s + 1) (eq 89).
 
     tau_d (s), tolerance (-), tau_b (s), sigma_b (rad/s), PSD (rad^2/s), delay (s).
     """
-    check_range(ParameterError, "gyro_time_constant", time_constant, 0.0, INF, "s",
-                low_open=True, high_open=True)
-    return SensorParameters("gyro", "angular_rate", "rad/s", (1.0,), (time_constant, 1.0),
+    numerator, denominator = GyroscopeFilter(time_constant).validate().transfer_function()
+    return SensorParameters("gyro", "angular_rate", "rad/s", numerator, denominator,
                             scale_factor_tolerance, bias_time_constant, bias_sigma, noise_psd,
                             delay).validate()
 
@@ -184,7 +237,7 @@ GYROSCOPE = gyroscope()
 
 def axis_generator(seed: int, stream: int) -> Generator:
     """The random stream of axis number `stream` (0..5) for the run seed `seed`."""
-    check_range(ParameterError, "seed", seed, 0, MAX_SEED, "")
+    declared(ImuSettings, "seed").check(ParameterError, "seed", seed)
     return Generator(PCG64(SeedSequence(int(seed), spawn_key=(stream,))))
 
 
@@ -220,22 +273,74 @@ class BiasAndNoise:
         self._last_bias = initial_bias
 
     def next_block(self) -> tuple[np.ndarray, np.ndarray]:
-        """(b_m, n_m) for the next block_size sample instants."""
+        """(b_m, n_m) for the next block_size sample instants (the step path's source)."""
         unit = self._rng.standard_normal((self.block_size, 2))  # rows (w_m, v_m), stream order
-        # b_m = drive w_m + phi b_(m-1): the first-order recursion, state carried across blocks.
-        bias = lfilter([self.drive], [1.0, -self.phi], unit[:, 0], zi=[self.phi * self._last_bias])[0]
-        self._last_bias = float(bias[-1])
-        return bias, self.noise_std * unit[:, 1]
+        bias = gauss_markov_recursion(self.phi, self.drive, unit[:, 0].tolist(), self._last_bias)
+        self._last_bias = bias[-1]
+        return np.array(bias), self.noise_std * unit[:, 1]
 
     def take(self, n_samples: int) -> tuple[np.ndarray, np.ndarray]:
-        """(b_m, n_m) for the next n_samples instants, block by block (the rest of the last block
-        is discarded: use either `take` or `next_block` on one instance, not both)."""
+        """(b_m, n_m) for the next n_samples instants, vectorised for long records (the rest of the
+        last block is discarded: use either `take` or `next_block` on one instance, not both).
+
+        The same blocks as `next_block`, the recursion run by scipy.signal.lfilter: its direct form
+        II transposed computes b_m = (0 w_m - (-phi) b_(m-1)) + drive w_m, i.e. the same two
+        products and one sum as `gauss_markov_recursion`, so the samples are bit for bit the step
+        path's (tests/test_sensors_core.py). Imported here, not at module load: only long records
+        need it, and scipy.signal takes about half a second to import where the FMU starts.
+        """
+        from scipy.signal import lfilter
+
         biases, noises = np.empty(n_samples), np.empty(n_samples)
         for start in range(0, n_samples, self.block_size):
-            bias, noise = self.next_block()
+            unit = self._rng.standard_normal((self.block_size, 2))
+            bias = lfilter([self.drive], [1.0, -self.phi], unit[:, 0], zi=[self.phi * self._last_bias])[0]
+            self._last_bias = float(bias[-1])
             stop = min(start + self.block_size, n_samples)
-            biases[start:stop], noises[start:stop] = bias[:stop - start], noise[:stop - start]
+            biases[start:stop] = bias[:stop - start]
+            noises[start:stop] = self.noise_std * unit[:stop - start, 1]
         return biases, noises
+
+
+def gauss_markov_recursion(phi: float, drive: float, unit_draws: list[float],
+                           last_bias: float) -> list[float]:
+    """b_m = phi b_(m-1) + drive w_m for the draws w_m in order, from b_0 = last_bias (eq 82,
+    exact discretisation: phi = exp(-Ts/tau), drive = sigma_b sqrt(1 - phi^2))."""
+    bias: float = last_bias  # a C double where the module is compiled
+    w: float
+    biases = []
+    for w in unit_draws:
+        bias = phi * bias + drive * w
+        biases.append(bias)
+    return biases
+
+
+def controllable_canonical_form(numerator, denominator
+                                ) -> tuple[np.ndarray, np.ndarray, tuple[float, ...], float]:
+    """(A, B, C, D) of a proper H(s) = numerator/denominator (descending powers of s), x' = A x + B u,
+    y = C x + D u, in controllable canonical form: with the denominator made monic,
+    s^n + a_1 s^(n-1) + ... + a_n, and the numerator padded to b_0 s^n + ... + b_n,
+
+        A = [[-a_1 ... -a_n], [I_(n-1) 0]],   B = [1, 0, ..., 0]^T,   C = [b_i - b_0 a_i],   D = b_0.
+
+    The realisation scipy.signal.tf2ss returns, by the same operations (tests/test_sensors_core.py
+    compares them bit for bit), written out so that the FMU does not import scipy.signal.
+    """
+    den = [float(c) for c in denominator]
+    lead = den[0]
+    if lead == 0.0 or len(numerator) > len(den):
+        raise ValueError(f"H(s) = {tuple(numerator)}/{tuple(denominator)} is not proper with a "
+                         "nonzero leading denominator coefficient")
+    a = [c / lead for c in den[1:]]
+    b = [c / lead for c in numerator]
+    b = [0.0] * (len(den) - len(b)) + b
+    n = len(a)
+    a_matrix = np.zeros((n, n))
+    a_matrix[0, :] = [-c for c in a]
+    a_matrix[1:, :-1] = np.eye(n - 1)
+    b_matrix = np.zeros((n, 1))
+    b_matrix[0, 0] = 1.0
+    return a_matrix, b_matrix, tuple(b[i + 1] - b[0] * a[i] for i in range(n)), b[0]
 
 
 class SensorAxis:
@@ -256,20 +361,19 @@ class SensorAxis:
         self.params = params.validate()
         self.axis = axis
         self.input_name = f"{params.quantity}_{axis}"
-        self.sample_period = check_range(ParameterError, "output_sample_period", sample_period,
-                                         0.0, INF, "s", high_open=True)
+        self.sample_period = declared(ImuSettings, "output_sample_period").check(
+            ParameterError, "output_sample_period", sample_period)
         self.block_size = block_size
         self._rng = axis_generator(seed, stream)
         drawn = 1.0 + params.scale_factor_tolerance * self._rng.uniform(-1.0, 1.0)
         if scale_factor is not None:
-            check_range(ParameterError, f"{params.name}_scale_factor_{axis}", scale_factor,
-                        0.0, INF, "1", low_open=True, high_open=True)
+            declared(ExplicitScaleFactors, axis).check(ParameterError,
+                                                       f"{params.name}_scale_factor_{axis}", scale_factor)
         self.scale_factor = drawn if scale_factor is None else float(scale_factor)
         initial_bias = params.bias_sigma * self._rng.standard_normal()  # stationary N(0, sigma_b^2)
 
-        a, b, c, d = tf2ss(params.numerator, params.denominator)
+        a, b, self._c, self._d = controllable_canonical_form(params.numerator, params.denominator)
         self._a, self._b = a, b
-        self._c, self._d = tuple(c[0].tolist()), float(d[0, 0])
         self._order = len(self._c)  # number of filter states
         self._check_input(initial_input)
         self._x = np.linalg.solve(a, -b[:, 0] * initial_input).tolist()  # at rest: x' = 0
@@ -422,43 +526,3 @@ class InertialMeasurementUnit:
     def scale_factors(self) -> list[float]:
         """The scale factor K of each axis for this run (-)."""
         return [a.scale_factor for a in self.axes]
-
-
-# -- reference characteristics of the error model (used by the tests and scripts) -----------------
-def ieee952_allan_variance(tau, noise_psd: float, bias_sigma: float, bias_time_constant: float):
-    """Allan variance (unit^2) of white noise of PSD N^2 plus a first-order Gauss-Markov bias.
-
-    IEEE Std 952-1997, Annex C: white noise N^2/tau; exponentially correlated noise of low-frequency
-    PSD (q_c T_c)^2 = 2 sigma_b^2 T_c and correlation time T_c:
-        (q_c T_c)^2 / tau * [1 - T_c/(2 tau) (3 - 4 exp(-tau/T_c) + exp(-2 tau/T_c))].
-    Continuous-time averaging; a record sampled at Ts agrees with it once tau >> Ts.
-    """
-    tau = np.asarray(tau, dtype=float)
-    variance = noise_psd / tau
-    if bias_sigma > 0.0 and math.isfinite(bias_time_constant):
-        x = tau / bias_time_constant
-        # 3 - 4 e^-x + e^-2x = 2x - (2/3)x^3 + ...: written with expm1 to keep digits at small x.
-        bracket = -4.0 * np.expm1(-x) + np.expm1(-2.0 * x)
-        variance = variance + (2.0 * bias_sigma**2 * bias_time_constant / tau
-                               * (1.0 - bracket / (2.0 * x)))
-    return variance
-
-
-def allan_deviation(samples: np.ndarray, sample_time: float, cluster_sizes) -> tuple:
-    """Non-overlapping Allan deviation (IEEE Std 952 eq C.1) of an evenly sampled record.
-
-    For each cluster size m: the record is cut into K = N // m consecutive clusters of m samples,
-    sigma^2(m Ts) = 1/(2 (K - 1)) sum (mean_(j+1) - mean_j)^2. Returns (tau, sigma, K) arrays.
-    """
-    samples = np.asarray(samples, dtype=float)
-    taus, sigmas, counts = [], [], []
-    for m in cluster_sizes:
-        m = int(m)
-        k = len(samples) // m
-        if k < 2:
-            raise ValueError(f"cluster size {m} leaves fewer than two clusters")
-        means = samples[:k * m].reshape(k, m).mean(axis=1)
-        taus.append(m * sample_time)
-        sigmas.append(math.sqrt(0.5 * np.mean(np.diff(means) ** 2)))
-        counts.append(k)
-    return np.array(taus), np.array(sigmas), np.array(counts)
