@@ -13,7 +13,6 @@ from typing import Callable
 
 from ..fmus.build import DEFAULT_BUILD_DIR, build_fmu, recorded_digest, source_digest
 from .cosim.master import RunResult
-from .io.plots import write_plots
 from .io.results import prepare_run_folder, write_run
 from .provenance import machine, versions
 from .scenario import schema as scenarios
@@ -56,6 +55,8 @@ def run_scenario(which: str | Path | scenarios.Scenario, out: Path | None = None
             "machine": machine()}
     write_run(folder, result, info)
     if plots:
+        from .io.plots import write_plots  # matplotlib (about 0.45 s to import) only when plotting
+
         write_plots(folder, result.time, result.signals, result.units, title=sc.name,
                     aircraft=sc.parameters["Airframe"].get("aircraft", "document"))
     return result, folder
