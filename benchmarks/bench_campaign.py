@@ -8,8 +8,15 @@ LocalClusters (1 and 2 single-threaded worker processes) are started once and wa
 worker builds its FMU instances in its first run and reuses them after); then the serial path, 1
 worker and 2 workers alternate in every repeat, so that machine noise hits all three alike.
 Reported: medians over the repeats of runs per minute (the campaign's whole wall time: scheduling,
-the runs, writing the results), and the 2-worker/1-worker speed-up as the median of per-repeat
-ratios. Every campaign's metrics are checked equal to the serial ones.
+the runs, writing the results) and the real-time factor per worker it gives (s of flight per s of
+wall per worker: issue 18 asks 25x), and the 2-worker/1-worker speed-up as the median of per-repeat
+ratios. Then where a run's time goes, from the runs' own records (run_one): the run's wall time in
+its worker; the share of it in the master's stepping loop (the simulation; the rest is the
+campaign's reset, initialisation, parameters and recording); the run's CPU time and the real-time
+factor that CPU time gives (what an unloaded core would reach: other engineers' load on a shared
+machine stretches wall times, not CPU times); and the campaign's cost per run outside the runs
+(scheduling, transfers, writing the results, idle workers at the end). Every campaign's metrics
+are checked equal to the serial ones.
 """
 from __future__ import annotations
 
@@ -33,6 +40,20 @@ def same_results(a: Path, b: Path) -> bool:
         return [{k: repr(v) for k, v in r.items() if k not in campaign.EXECUTION_COLUMNS}
                 for r in campaign.read_metrics(folder)]
     return rows(a) == rows(b)
+
+
+def time_breakdown(results: list, flight: float) -> str:
+    """A run's wall time in its worker, the stepping loop's share of it, its CPU time and the
+    real-time factor of that, and the campaign's time per run outside the runs (medians over the
+    campaigns `results`)."""
+    def median(f):
+        return statistics.median(f(r.totals, r.cluster["workers"]) for r in results)
+    run = median(lambda t, n: t["runs_wall_time_s"] / t["done"])
+    share = median(lambda t, n: t["stepping_time_s"] / t["runs_wall_time_s"])
+    cpu = median(lambda t, n: t["cpu_time_s"] / t["done"])
+    outside = median(lambda t, n: (t["wall_time_s"] * n - t["runs_wall_time_s"]) / t["done"])
+    return (f"run {run:.3f} s wall in its worker, {100 * share:.1f} % of it stepping; "
+            f"CPU {cpu:.3f} s ({flight / cpu:.1f}x real time); {1e3 * outside:.0f} ms per run outside the runs")
 
 
 def main() -> None:
@@ -72,11 +93,13 @@ def main() -> None:
     for label in labels[1:]:
         fly(label)  # warm-up: instances built in every worker
     rates = {label: [] for label in labels}
+    results = {label: [] for label in labels}
     for _ in range(args.repeats):
         for label in labels:
             result = fly(label)
             assert same_results(result.folder, reference.folder), label
             rates[label].append(result.totals["runs_per_minute"])
+            results[label].append(result)
     for client in clients.values():
         cluster = client.cluster
         client.close()
@@ -88,8 +111,13 @@ def main() -> None:
           f"{startup[2]:.1f} s (2 workers), not counted")
     for label in labels:
         r = rates[label]
+        workers = results[label][0].cluster["workers"]
         print(f"{label:>10}: {statistics.median(r):7.1f} runs/min  (median of {len(r)}; "
-              f"min {min(r):.1f}, max {max(r):.1f}; {60 / statistics.median(r):.2f} s per run)")
+              f"min {min(r):.1f}, max {max(r):.1f}; {60 / statistics.median(r):.2f} s per run); "
+              f"{statistics.median(r) * args.duration / 60 / workers:.1f}x real time per worker")
+    print("where a run's time goes (medians over the repeats):")
+    for label in labels:
+        print(f"{label:>10}: {time_breakdown(results[label], args.duration)}")
     ratios = [b / a for a, b in zip(rates["1 worker"], rates["2 workers"])]
     overhead = [s / a for s, a in zip(rates["serial"], rates["1 worker"])]
     print(f"2 workers / 1 worker (paired): median speed-up {statistics.median(ratios):.2f}; "

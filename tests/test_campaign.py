@@ -151,6 +151,16 @@ def test_local_cluster_equals_serial_bit_for_bit(serial, on_cluster):
     assert sorted(on_cluster.progress_calls) == [(k, 0, RUNS) for k in range(1, RUNS + 1)]
 
 
+def test_local_cluster_workers_run_without_the_dask_profiler(client):
+    """campaign.local_cluster turns off Dask's statistical profiler in its workers (it samples the
+    task thread every 10 ms, holding the GIL, for a dashboard a campaign does not start): the
+    worker's configuration says so and the worker has no profiling callback."""
+    import dask
+
+    assert set(client.run(lambda: dask.config.get("distributed.worker.profile.enabled")).values()) == {False}
+    assert set(client.run(lambda dask_worker: "profile" in dask_worker.periodic_callbacks).values()) == {False}
+
+
 def test_rerunning_a_campaign_gives_identical_results(files, serial, on_cluster, client):
     """On the cluster again (the workers now reuse their FMU instances, reset between runs), and
     serially again with the table as Parquet: the same values as the first executions."""
@@ -186,6 +196,7 @@ def test_a_run_that_raises_is_reported_and_the_others_complete_unchanged(files, 
         for i in expected_failed:
             assert rows[i]["status"] == "failed" and "Ixx = -1" in rows[i]["error"], rows[i]["error"]
             assert "allowed range" in rows[i]["error"] and math.isnan(rows[i]["Airframe.alpha.max"])
+            assert result.records[i]["stepping_time_s"] == 0.0  # refused before the first step
         # The other runs: the values of the campaign without the failing dispersion (the per-key
         # streams leave the other draws unchanged), bit for bit, whatever ran before them on the
         # same worker (a failed run's instances are discarded and re-created).
@@ -342,6 +353,16 @@ def test_results_files_are_readable_and_complete(on_cluster):
     assert info["state"] == "finished" and info["campaign"]["seed"] == 11 and info["campaign"]["runs"] == RUNS
     assert info["totals"]["completed"] == RUNS and info["totals"]["runs_per_minute"] > 0
     assert info["cluster"]["workers"] == 2 and info["versions"]["distributed"]
+    # Where the runs' time went (run_one's records, summed in the totals): each run's stepping loop
+    # and its thread's CPU time within its wall time; the runs' wall times within the campaign's
+    # wall time on its 2 workers (one run at a time each); the table's wall_time_s column sums to
+    # the total exactly (fsum is correctly rounded, whatever the order of completion).
+    totals = info["totals"]
+    assert all(0 < r["stepping_time_s"] < r["wall_time_s"] and 0 < r["cpu_time_s"] <= r["wall_time_s"]
+               for r in on_cluster.records)
+    assert totals["runs_wall_time_s"] == math.fsum(r["wall_time_s"] for r in rows)
+    assert totals["stepping_time_s"] == math.fsum(r["stepping_time_s"] for r in on_cluster.records)
+    assert totals["stepping_time_s"] < totals["runs_wall_time_s"] <= 2 * totals["wall_time_s"]
     assert info["signal_units"]["Airframe.alpha"] == "rad"
     for s in spec.signals:
         assert (folder / f"bands_{s}.png").stat().st_size > 0

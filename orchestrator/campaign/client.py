@@ -175,13 +175,24 @@ def connect(scheduler: str):
                              f"{SCHEDULER_CONNECT_TIMEOUT:g} s ({reason[:160]})") from None
 
 
+# Dask's statistical profiler samples a worker's task thread every 10 ms from the worker's event
+# loop, holding the GIL: it doubles the worker's CPU time outside the task thread, by 5-20 ms a
+# run (about 1.4 % of a core while a worker flies; time.process_time - time.thread_time in the
+# worker, 10 runs each way), for profiles that only a dashboard would show, and a campaign's
+# LocalCluster has none.
+WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
+
+
 def local_cluster(n_workers: int):
     """A Dask LocalCluster for campaigns: `n_workers` single-threaded worker processes (the GIL and
-    the per-process instance cache make one thread per process the right shape), no dashboard."""
+    the per-process instance cache make one thread per process the right shape), no dashboard, no
+    worker profiler (WORKER_CONFIG)."""
+    import dask
     from distributed import LocalCluster
 
-    return LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                        scheduler_kwargs={"dashboard": False, "dashboard_address": ":0"})
+    with dask.config.set(WORKER_CONFIG):  # each worker's nanny takes the configuration it starts with
+        return LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                            scheduler_kwargs={"dashboard": False, "dashboard_address": ":0"})
 
 
 def _execute(job: dict, runs: int, serial: bool, client):
@@ -207,7 +218,8 @@ def _execute(job: dict, runs: int, serial: bool, client):
                 record = {"run": index, "drawn": draw_run(CACHE.scenario(job).campaign, job["seed"], index),
                           "status": "failed", "stop_reason": "failed: the task did not return",
                           "error": f"{type(exc).__name__}: {exc}", "stop_time_s": math.nan,
-                          "metrics": {}, "signals": None, "wall_time_s": math.nan, "worker": ""}
+                          "metrics": {}, "signals": None, "wall_time_s": math.nan, "worker": "",
+                          "stepping_time_s": math.nan, "cpu_time_s": math.nan}
             future.release()
             yield record
     finally:
@@ -224,10 +236,17 @@ def _describe(client, kind: str) -> dict:
 def _totals(records: dict, runs: int, wall: float, interrupted: bool) -> dict:
     statuses = [r["status"] for r in records.values()]
     done = len(records)
+
+    def total(key):  # over the runs that returned (a lost task has no times)
+        return math.fsum(r[key] for r in records.values() if math.isfinite(r[key]))
     return {"runs": runs, "done": done, "completed": statuses.count("completed"),
             "stopped": statuses.count("stopped"), "failed": statuses.count("failed"),
             "not_run": runs - done, "interrupted": interrupted, "wall_time_s": wall,
-            "runs_per_minute": 60.0 * done / wall if wall > 0 else math.nan}
+            "runs_per_minute": 60.0 * done / wall if wall > 0 else math.nan,
+            # Where the runs' time went, summed over runs (run_one): the runs' own wall time in
+            # their workers, the master's stepping loop in it, and the runs' CPU time.
+            "runs_wall_time_s": total("wall_time_s"), "stepping_time_s": total("stepping_time_s"),
+            "cpu_time_s": total("cpu_time_s")}
 
 
 def _spec_record(spec: CampaignSpec) -> dict:

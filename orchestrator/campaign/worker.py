@@ -125,15 +125,18 @@ def run_one(job: dict, index: int) -> dict:
     """Fly run `index` of the campaign `job` in this process: the worker-side entry point (also the
     serial one). A run the FMUs refuse (a drawn value out of range) or that fails part-way is
     returned with status "failed" and its error, not raised; only an error loading the scenario
-    itself propagates (the client then records it for the run)."""
+    itself propagates (the client then records it for the run). Besides the table's wall_time_s,
+    the record keeps where that time went: stepping_time_s (the master's stepping loop, the
+    simulation proper) and cpu_time_s (this thread's CPU time, which other processes' load on a
+    shared machine does not inflate; benchmarks/bench_campaign.py)."""
     with CACHE.lock:
-        start = time.perf_counter()
+        start, cpu_start = time.perf_counter(), time.thread_time()
         CACHE.totals["runs"] += 1
         sc = CACHE.scenario(job)
         spec = sc.campaign
         drawn = draw_run(spec, job["seed"], index)
         record = {"run": index, "drawn": drawn, "status": "failed", "stop_reason": "", "error": "",
-                  "stop_time_s": math.nan, "metrics": {}, "signals": None,
+                  "stop_time_s": math.nan, "metrics": {}, "signals": None, "stepping_time_s": 0.0,
                   "worker": f"{socket.gethostname()}:{os.getpid()}"}
         parameters = {c: dict(p) for c, p in sc.parameters.items()}
         for key, value in drawn.items():
@@ -151,7 +154,7 @@ def run_one(job: dict, index: int) -> dict:
             CACHE.discard(sc.system, job)
             record.update(stop_reason=f"failed at initialisation: {exc}",
                           error=f"{type(exc).__name__}: {exc}",
-                          wall_time_s=time.perf_counter() - start)
+                          wall_time_s=time.perf_counter() - start, cpu_time_s=time.thread_time() - cpu_start)
             if not isinstance(exc, (RuntimeError, ValueError)):
                 record["error"] += "\n" + traceback.format_exc(limit=5)
             return record
@@ -166,7 +169,8 @@ def run_one(job: dict, index: int) -> dict:
             signals=np.array([_on_grid(result.time, result.signals[s], grid) for s in spec.signals]),
             units={s: result.units.get(s, "") for s in spec.signals},
             metrics=_metrics(result, spec.metrics),
-            wall_time_s=time.perf_counter() - start)
+            stepping_time_s=result.wall_time,
+            wall_time_s=time.perf_counter() - start, cpu_time_s=time.thread_time() - cpu_start)
         return record
 
 
