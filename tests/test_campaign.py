@@ -8,6 +8,7 @@ processes) serves the whole module.
 """
 from __future__ import annotations
 
+import gc
 import json
 import math
 import os
@@ -171,12 +172,17 @@ def test_rerunning_a_campaign_gives_identical_results(files, serial, on_cluster,
     _assert_same_signals(on_cluster.folder, again.folder)
     # Instances built once per worker process and reused: after the 8 runs of the two campaigns,
     # each worker that flew has instantiated the 4 FMUs once (not once per run) and holds them.
-    counts = [c for c in client.run(campaign.worker_counts).values() if c["runs"]]
-    assert sum(c["runs"] for c in counts) == 2 * RUNS
-    assert all(c["instantiated"] == c["held"] == 4 for c in counts), counts
+    counts = {address: c for address, c in client.run(campaign.worker_counts).items() if c["runs"]}
+    assert sum(c["runs"] for c in counts.values()) == 2 * RUNS
+    assert all(c["instantiated"] == c["held"] == 4 for c in counts.values()), counts
+    # Each worker that flew moved its long-lived objects (modules, instances) out of the garbage
+    # collector's view when it instantiated; the serial path gives them back at its end.
+    frozen = client.run(gc.get_freeze_count)
+    assert all(frozen[address] > 0 for address in counts), frozen
     parquet = campaign.run_campaign(folder / "tiny.toml", serial=True, fmt="parquet",
                                     out=folder / "serial-parquet", build_dir=build_dir, plots=False)
     assert (parquet.folder / "metrics.parquet").exists() and not (parquet.folder / "metrics.csv").exists()
+    assert gc.get_freeze_count() == 0
     _assert_same_rows(_rows(serial.folder), _rows(parquet.folder))
     _assert_same_signals(serial.folder, parquet.folder)
 

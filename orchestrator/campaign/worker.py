@@ -6,6 +6,7 @@ and their FMI instances (WorkerCache), reusing the instances across runs with fm
 """
 from __future__ import annotations
 
+import gc
 import math
 import os
 import socket
@@ -50,7 +51,7 @@ class WorkerCache:
     def components(self, system, job: dict) -> dict[str, FmiComponent]:
         """The system's components, instantiated once per process and reused."""
         build_dir = Path(job["build_dir"]) if job["build_dir"] else DEFAULT_BUILD_DIR
-        components = {}
+        components, created = {}, False
         for name, model in system.components.items():
             digest = job["digests"][model]
             path = self.fmu_paths.get((model, digest))
@@ -64,8 +65,20 @@ class WorkerCache:
             if key not in self.instances:
                 self.instances[key] = FmiComponent(name, path)
                 self.totals["instantiated"] += 1
+                created = True
             components[name] = self.instances[key]
+        if created:
+            self._freeze_long_lived()
         return components
+
+    @staticmethod
+    def _freeze_long_lived() -> None:
+        """Move every object alive now (modules, the scenario, the FMU instances: what lives as long
+        as the process) out of the cyclic garbage collector's view. Its full collections otherwise
+        traverse those 130 000 objects, 40-80 ms each, about 20 ms a 10 s run; the runs' own objects
+        are still collected as usual. gc.collect first: garbage is not frozen. close() unfreezes."""
+        gc.collect()
+        gc.freeze()
 
     def discard(self, system, job: dict) -> None:
         """Close and forget the system's instances after a failure: their state is not trusted."""
@@ -75,12 +88,14 @@ class WorkerCache:
                 instance.close()
 
     def close(self) -> int:
-        """Close every instance held; returns how many were closed."""
+        """Close every instance held, and give the objects frozen with them back to the garbage
+        collector (the serial path ends here, in the caller's process); returns how many were closed."""
         with self.lock:
             n = len(self.instances)
             for instance in self.instances.values():
                 instance.close()
             self.instances.clear()
+            gc.unfreeze()
             return n
 
     def counts(self) -> dict[str, int]:
