@@ -62,6 +62,9 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--duration", type=float, default=10.0, help="s of flight per run")
     args = parser.parse_args()
+    for name in ("runs", "repeats", "duration"):
+        if not getattr(args, name) > 0:
+            parser.error(f"--{name} {getattr(args, name)}: must be > 0")
     from distributed import Client
 
     data = tomllib.loads((scenario.SCENARIO_DIR / "monte-carlo-elevator-doublet.toml").read_text())
