@@ -6,6 +6,7 @@ and their FMI instances (WorkerCache), reusing the instances across runs with fm
 """
 from __future__ import annotations
 
+import gc
 import math
 import os
 import socket
@@ -50,7 +51,7 @@ class WorkerCache:
     def components(self, system, job: dict) -> dict[str, FmiComponent]:
         """The system's components, instantiated once per process and reused."""
         build_dir = Path(job["build_dir"]) if job["build_dir"] else DEFAULT_BUILD_DIR
-        components = {}
+        components, created = {}, False
         for name, model in system.components.items():
             digest = job["digests"][model]
             path = self.fmu_paths.get((model, digest))
@@ -64,8 +65,20 @@ class WorkerCache:
             if key not in self.instances:
                 self.instances[key] = FmiComponent(name, path)
                 self.totals["instantiated"] += 1
+                created = True
             components[name] = self.instances[key]
+        if created:
+            self._freeze_long_lived()
         return components
+
+    @staticmethod
+    def _freeze_long_lived() -> None:
+        """Move every object alive now (modules, the scenario, the FMU instances: what lives as long
+        as the process) out of the cyclic garbage collector's view. Its full collections otherwise
+        traverse those 130 000 objects, 40-80 ms each, about 20 ms a 10 s run; the runs' own objects
+        are still collected as usual. gc.collect first: garbage is not frozen. close() unfreezes."""
+        gc.collect()
+        gc.freeze()
 
     def discard(self, system, job: dict) -> None:
         """Close and forget the system's instances after a failure: their state is not trusted."""
@@ -75,12 +88,14 @@ class WorkerCache:
                 instance.close()
 
     def close(self) -> int:
-        """Close every instance held; returns how many were closed."""
+        """Close every instance held, and give the objects frozen with them back to the garbage
+        collector (the serial path ends here, in the caller's process); returns how many were closed."""
         with self.lock:
             n = len(self.instances)
             for instance in self.instances.values():
                 instance.close()
             self.instances.clear()
+            gc.unfreeze()
             return n
 
     def counts(self) -> dict[str, int]:
@@ -125,15 +140,18 @@ def run_one(job: dict, index: int) -> dict:
     """Fly run `index` of the campaign `job` in this process: the worker-side entry point (also the
     serial one). A run the FMUs refuse (a drawn value out of range) or that fails part-way is
     returned with status "failed" and its error, not raised; only an error loading the scenario
-    itself propagates (the client then records it for the run)."""
+    itself propagates (the client then records it for the run). Besides the table's wall_time_s,
+    the record keeps where that time went: stepping_time_s (the master's stepping loop, the
+    simulation proper) and cpu_time_s (this thread's CPU time, which other processes' load on a
+    shared machine does not inflate; benchmarks/bench_campaign.py)."""
     with CACHE.lock:
-        start = time.perf_counter()
+        start, cpu_start = time.perf_counter(), time.thread_time()
         CACHE.totals["runs"] += 1
         sc = CACHE.scenario(job)
         spec = sc.campaign
         drawn = draw_run(spec, job["seed"], index)
         record = {"run": index, "drawn": drawn, "status": "failed", "stop_reason": "", "error": "",
-                  "stop_time_s": math.nan, "metrics": {}, "signals": None,
+                  "stop_time_s": math.nan, "metrics": {}, "signals": None, "stepping_time_s": 0.0,
                   "worker": f"{socket.gethostname()}:{os.getpid()}"}
         parameters = {c: dict(p) for c, p in sc.parameters.items()}
         for key, value in drawn.items():
@@ -151,7 +169,7 @@ def run_one(job: dict, index: int) -> dict:
             CACHE.discard(sc.system, job)
             record.update(stop_reason=f"failed at initialisation: {exc}",
                           error=f"{type(exc).__name__}: {exc}",
-                          wall_time_s=time.perf_counter() - start)
+                          wall_time_s=time.perf_counter() - start, cpu_time_s=time.thread_time() - cpu_start)
             if not isinstance(exc, (RuntimeError, ValueError)):
                 record["error"] += "\n" + traceback.format_exc(limit=5)
             return record
@@ -166,7 +184,8 @@ def run_one(job: dict, index: int) -> dict:
             signals=np.array([_on_grid(result.time, result.signals[s], grid) for s in spec.signals]),
             units={s: result.units.get(s, "") for s in spec.signals},
             metrics=_metrics(result, spec.metrics),
-            wall_time_s=time.perf_counter() - start)
+            stepping_time_s=result.wall_time,
+            wall_time_s=time.perf_counter() - start, cpu_time_s=time.thread_time() - cpu_start)
         return record
 
 
