@@ -5,14 +5,14 @@ Variables, per channel <c> in aileron, elevator, rudder, nozzle_yaw, nozzle_pitc
 - output <c>, <c>_rate       achieved position and rate
 - parameters <c>_position_min, <c>_position_max, <c>_rate_limit, <c>_wn, <c>_zeta, <c>_delay,
   <c>_gain (Table 1 defaults) and <c>_initial_position
-and two switches: transport_delay (pure delay instead of Pade), initial_position_from_command.
+and two switches: transport_delay (pure delay instead of Pade), initial_position_from_command;
+each declared once (core.ChannelParameters, parameters.py) and listed in parameters.PARAMETERS.
 """
 from __future__ import annotations
 
 from ..common.fmi_frame import SuiteSlave
-from ..common.parameters import declarations
-from .core import TABLE_1, ActuatorSystem, ChannelParameters
-from .parameters import PARAMETER_DEFAULTS, actuators_from_parameters, rest_position
+from .core import TABLE_1, ActuatorSystem
+from .parameters import PARAMETER_DEFAULTS, PARAMETERS, actuators_from_parameters, rest_position
 
 
 class Actuators(SuiteSlave):
@@ -32,22 +32,7 @@ class Actuators(SuiteSlave):
         for p in TABLE_1:
             self.declare_output(p.name, rest_position(p), p.unit, f"achieved {p.name} position")
             self.declare_output(f"{p.name}_rate", 0.0, p.rate_unit, f"achieved {p.name} rate")
-        for p in TABLE_1:
-            for field, d in declarations(ChannelParameters).items():
-                self.declare_parameter(f"{p.name}_{field}", PARAMETER_DEFAULTS[f"{p.name}_{field}"],
-                                       d.unit_of(p), f"{p.name}: {d.description}",
-                                       min=d.fmi_min, max=d.fmi_max)
-            self.declare_parameter(f"{p.name}_initial_position",
-                                   PARAMETER_DEFAULTS[f"{p.name}_initial_position"], p.unit,
-                                   f"{p.name}: position at rest at t = 0 "
-                                   "(used when initial_position_from_command is false)")
-        self.declare_parameter("initial_position_from_command",
-                               PARAMETER_DEFAULTS["initial_position_from_command"], "1",
-                               "true: each channel starts at rest at its command at t = 0 "
-                               "(clipped); false: at its <channel>_initial_position")
-        self.declare_parameter("transport_delay", PARAMETER_DEFAULTS["transport_delay"], "1",
-                               "false: first-order Pade delay (document eq 19); "
-                               "true: pure transport delay (ring buffer; needs a constant step)")
+        self.declare_parameters(PARAMETERS)  # declared once (see parameters.py)
 
     def initialize_model(self) -> None:
         setup = actuators_from_parameters({name: getattr(self, name) for name in PARAMETER_DEFAULTS})

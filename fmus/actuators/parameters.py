@@ -4,15 +4,17 @@ to the six `ChannelParameters`, the delay model and the initial positions.
 The FMU facade (fmu.py) calls `actuators_from_parameters` with its parameter values at
 initialisation; the trim (orchestrator/analysis/trim.py, through a scenario's values) and the
 linearisation take their limits and gains from `actuator_channels_from_parameters`. A parameter
-left out takes its FMU default (`PARAMETER_DEFAULTS`: Table 1 and the switches the facade
-declares).
+left out takes its FMU default (`PARAMETER_DEFAULTS`: Table 1, the rest positions and the switches).
+Every parameter is declared once (unit, description, range, default): the channels' as fields of
+core.ChannelParameters, the initial positions and the switches below; `PARAMETERS` lists them
+under their FMU names.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 from typing import Mapping
 
-from ..common.parameters import with_defaults
+from ..common.parameters import FmuParameter, fmu_parameters, parameter, with_defaults
 from .core import PADE, PARAMETER_FIELDS, TABLE_1, TRANSPORT, ChannelParameters
 
 
@@ -21,14 +23,40 @@ def rest_position(p: ChannelParameters) -> float:
     return min(max(0.0, p.position_min), p.position_max)
 
 
-# Every Actuators parameter and its default (the FMU's start value), in declaration order.
-PARAMETER_DEFAULTS: dict[str, float | bool] = {
-    **{name: value for p in TABLE_1 for name, value in
-       [*((f"{p.name}_{f}", getattr(p, f)) for f in PARAMETER_FIELDS),
-        (f"{p.name}_initial_position", rest_position(p))]},
-    "initial_position_from_command": True,
-    "transport_delay": False,
-}
+@dataclass(frozen=True)
+class ChannelStart:
+    """Where one channel starts: the FMU parameter <channel>_initial_position ("{unit}": the
+    channel's, rad or N). Its range, the channel's position limits, depends on other parameters:
+    `core.ActuatorChannel` checks it when the channel is set at rest there."""
+
+    initial_position: float = parameter(
+        0.0, "{unit}", "position at rest at t = 0 (used when initial_position_from_command is false)")
+
+
+@dataclass(frozen=True)
+class ActuatorSwitches:
+    """The two switches of the whole actuator system."""
+
+    initial_position_from_command: bool = parameter(
+        True, "1", "true: each channel starts at rest at its command at t = 0 (clipped); false: at "
+        "its <channel>_initial_position")
+    transport_delay: bool = parameter(
+        False, "1", "false: first-order Pade delay (document eq 19); true: pure transport delay "
+        "(ring buffer; needs a constant step)")
+
+
+def _channel_parameters(p: ChannelParameters) -> tuple[FmuParameter, ...]:
+    """Channel p's parameters <name>_<field> (Table 1 defaults), then its initial position."""
+    context = f"{p.name}: {{}}"
+    return (*fmu_parameters(p, f"{p.name}_", context=context),
+            *fmu_parameters(ChannelStart(rest_position(p)), f"{p.name}_", owner=p, context=context))
+
+
+# Every Actuators parameter, in the order the facade declares them: per channel of TABLE_1 its
+# fields of core.ChannelParameters and its initial position, then the two switches.
+PARAMETERS: tuple[FmuParameter, ...] = (*(q for p in TABLE_1 for q in _channel_parameters(p)),
+                                        *fmu_parameters(ActuatorSwitches()))
+PARAMETER_DEFAULTS: dict[str, float | bool] = {q.name: q.default for q in PARAMETERS}
 
 
 @dataclass(frozen=True)

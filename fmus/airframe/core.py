@@ -42,7 +42,7 @@ from dataclasses import dataclass, fields
 from typing import Sequence
 
 from ..common.errors import InputError, ParameterError, check_finite, check_range
-from ..common.parameters import check_declared, parameter
+from ..common.parameters import check_declared, declared, parameter
 from .aircraft import Aircraft, document_aircraft
 from .aircraft_data import F16_DOCUMENT, STANDARD_GRAVITY, AircraftData
 
@@ -184,6 +184,19 @@ OUTPUT_NAMES: tuple[str, ...] = (
 )
 
 
+@dataclass(frozen=True)
+class AirframeSettings:
+    """The Airframe FMU's parameters of the model itself (the aircraft and the initial condition
+    aside): gravity and the RK4 step. Default, unit, description, allowed range; AirframeModel
+    checks its arguments against them."""
+
+    gravity: float = parameter(STANDARD_GRAVITY, "m/s2", "gravitational acceleration g (standard "
+                               "9.80665; the document's section 11 uses 9.80)", low=0.0, high_open=True)
+    max_internal_step: float = parameter(MAX_INTERNAL_STEP, "s", "largest RK4 step; longer "
+                                         "communication steps are sub-stepped (section 11: 1 ms)",
+                                         low=0.0, low_open=True, high_open=True)
+
+
 class AirframeModel:
     """The 13-state rigid-body airframe, advanced by classic RK4 with the inputs held over a step.
 
@@ -207,10 +220,9 @@ class AirframeModel:
         self.aircraft = (document_aircraft(aircraft) if isinstance(aircraft, AircraftData)
                          else aircraft.validate())
         self.initial = initial.validate()
-        self.gravity = check_range(ParameterError, "gravity", gravity, 0.0, math.inf, "m/s2",
-                                   high_open=True)
-        self.max_internal_step = check_range(ParameterError, "max_internal_step", max_internal_step,
-                                             0.0, math.inf, "s", low_open=True, high_open=True)
+        self.gravity = declared(AirframeSettings, "gravity").check(ParameterError, "gravity", gravity)
+        self.max_internal_step = declared(AirframeSettings, "max_internal_step").check(
+            ParameterError, "max_internal_step", max_internal_step)
         self._constants = self._unpacked_constants()
         self.state: list[float] = initial.state()
         self.time = 0.0

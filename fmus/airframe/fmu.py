@@ -11,7 +11,8 @@ Variables:
   (nasa_f16: another S-119 aerodynamic model by path) and `cg_position` (nasa_f16: CG in fractions
   of the MAC); every field of `aircraft_data.AircraftData` under its own name (document defaults;
   with nasa_f16 only engine_x/y/z and nozzle_loss apply), gravity, the initial condition
-  (initial_<...>) and max_internal_step.
+  (initial_<...>) and max_internal_step; each declared once, next to its physics, and listed in
+  parameters.PARAMETERS.
 """
 from __future__ import annotations
 
@@ -20,11 +21,8 @@ from operator import attrgetter
 from pythonfmu.enums import Fmi2Status
 
 from ..common.fmi_frame import SuiteSlave
-from ..common.parameters import declarations
-from .aircraft_data import AircraftData
-from .core import DEFAULT_INPUTS, INPUT_NAMES, OUTPUT_NAMES, AirframeModel, InitialCondition
-from .data_sets import NASA_F16_SHARED_FIELDS
-from .parameters import PARAMETER_DEFAULTS, airframe_from_parameters
+from .core import DEFAULT_INPUTS, INPUT_NAMES, OUTPUT_NAMES, AirframeModel
+from .parameters import PARAMETER_DEFAULTS, PARAMETERS, airframe_from_parameters
 
 # name -> (unit, description, min, max)
 INPUTS: dict[str, tuple[str, str, float | None, float | None]] = {
@@ -129,31 +127,7 @@ class Airframe(SuiteSlave):
             self.declare_output(name, value, unit, text)
         self.declare_output("below_ground", False, "1",
                             "true when altitude < 0 (no ground model; a warning is logged once)")
-        default = PARAMETER_DEFAULTS
-        self.declare_parameter("aircraft", default["aircraft"], "1",
-                               "aircraft data set: 'document' (the report's Table 2 derivatives and "
-                               "section 11 mass data) or 'nasa_f16' (NASA's DaveML F-16: nonlinear "
-                               "aero tables, engine from the throttle input, mass properties)")
-        self.declare_parameter("aero_model", default["aero_model"], "1",
-                               "aircraft = nasa_f16: path of another ANSI/AIAA S-119 (DaveML) "
-                               "aerodynamic model with the same standard variable names; empty: "
-                               "the bundled F16_aero.dml")
-        self.declare_parameter("cg_position", default["cg_position"], "1",
-                               "aircraft = nasa_f16: CG position in fractions of the MAC (0.35 = "
-                               "the moment reference centre of the NASA data)", min=0.0, max=1.0)
-        for name, d in declarations(AircraftData).items():
-            applies = "" if name in NASA_F16_SHARED_FIELDS else "; aircraft = document only"
-            self.declare_parameter(name, default[name], d.unit, d.description + applies,
-                                   min=d.fmi_min, max=d.fmi_max)
-        self.declare_parameter("gravity", default["gravity"], "m/s2",
-                               "gravitational acceleration g (standard 9.80665; the document's "
-                               "section 11 uses 9.80)", min=0.0)
-        for field, d in declarations(InitialCondition).items():
-            self.declare_parameter(f"initial_{field}", default[f"initial_{field}"], d.unit,
-                                   f"initial condition: {d.description}", min=d.fmi_min, max=d.fmi_max)
-        self.declare_parameter("max_internal_step", default["max_internal_step"], "s",
-                               "largest RK4 step; longer communication steps are sub-stepped "
-                               "(section 11: 1 ms)", min=0.0)
+        self.declare_parameters(PARAMETERS)  # declared once, in the cores (see parameters.py)
 
     def initialize_model(self) -> None:
         setup = airframe_from_parameters({name: getattr(self, name) for name in PARAMETER_DEFAULTS})

@@ -6,31 +6,40 @@ initialisation; every in-process tool calls the same function with a scenario's 
 scenario validation: orchestrator/scenario/schema.py), and the system description's wingspan binding
 calls `wing_span_from_parameters` (orchestrator/cosim/system.py). A parameter left out takes its FMU
 default (`PARAMETER_DEFAULTS`, the start values the facade declares), so a scenario's few
-overrides give the aircraft the FMU would build.
+overrides give the aircraft the FMU would build. Every parameter is declared once (unit,
+description, range, default): as fields of data_sets.AircraftChoice, aircraft_data.AircraftData,
+core.AirframeSettings and core.InitialCondition; `PARAMETERS` lists them under their FMU names.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
 from typing import Mapping
 
-from ..common.parameters import with_defaults
+from ..common.parameters import FmuParameter, fmu_parameters, with_defaults
 from .aircraft import Aircraft
-from .aircraft_data import F16_DOCUMENT, FIELD_NAMES, STANDARD_GRAVITY, AircraftData
-from .core import MAX_INTERNAL_STEP, InitialCondition
-from .data_sets import build_aircraft
-from .nasa_f16 import REFERENCE_CG
+from .aircraft_data import F16_DOCUMENT, FIELD_NAMES, AircraftData
+from .core import AirframeSettings, InitialCondition
+from .data_sets import NASA_F16_SHARED_FIELDS, AircraftChoice, build_aircraft
 
 INITIAL_FIELDS = tuple(f.name for f in fields(InitialCondition))  # the initial_<field> parameters
-_DEFAULT_INITIAL = InitialCondition()
 
-# Every Airframe parameter and its default (the FMU's start value), in declaration order.
-PARAMETER_DEFAULTS: dict[str, str | float] = {
-    "aircraft": "document", "aero_model": "", "cg_position": REFERENCE_CG,
-    **{name: getattr(F16_DOCUMENT, name) for name in FIELD_NAMES},
-    "gravity": STANDARD_GRAVITY,
-    **{f"initial_{name}": getattr(_DEFAULT_INITIAL, name) for name in INITIAL_FIELDS},
-    "max_internal_step": MAX_INTERNAL_STEP,
-}
+
+def _aircraft_data_parameter(q: FmuParameter) -> FmuParameter:
+    """An AircraftData field as the FMU declares it: saying when nasa_f16 does not use it."""
+    return q if q.name in NASA_F16_SHARED_FIELDS else q._replace(context="{}; aircraft = document only")
+
+
+# The fixed order the FMU declares them in (their value references follow it): the aircraft
+# choice, the aircraft data (document defaults), gravity, the initial condition, the RK4 step.
+_GRAVITY, _MAX_INTERNAL_STEP = fmu_parameters(AirframeSettings())
+PARAMETERS: tuple[FmuParameter, ...] = (
+    *fmu_parameters(AircraftChoice()),
+    *map(_aircraft_data_parameter, fmu_parameters(F16_DOCUMENT)),
+    _GRAVITY,
+    *fmu_parameters(InitialCondition(), "initial_", context="initial condition: {}"),
+    _MAX_INTERNAL_STEP,
+)
+PARAMETER_DEFAULTS: dict[str, str | float] = {q.name: q.default for q in PARAMETERS}
 
 
 @dataclass(frozen=True)

@@ -67,6 +67,13 @@ class SuiteSlave(Fmi2Slave):
         self._declare(name, start, unit, description, Fmi2Causality.parameter,
                       Fmi2Variability.fixed, None, min, max)
 
+    def declare_parameters(self, parameters) -> None:
+        """Each `common.parameters.FmuParameter` as a parameter: its default, unit, description and
+        the finite ends of its declared range as min/max (the facades' one way to declare them)."""
+        for q in parameters:
+            self.declare_parameter(q.name, q.default, q.unit, q.description,
+                                   min=q.declaration.fmi_min, max=q.declaration.fmi_max)
+
     def declare_input(self, name: str, start: float, unit: str, description: str,
                       min: float | None = None, max: float | None = None) -> None:
         """A continuous Real input, held by the master over each step."""

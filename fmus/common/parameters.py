@@ -113,12 +113,15 @@ def check_declared(error: type[ModelError], owner, prefix: str = "", skip=()) ->
 
 class FmuParameter(NamedTuple):
     """One FMU parameter as its facade declares it: name, start value and Declaration, with the
-    unit and description read for `owner` (the object whose attributes fill their {braces})."""
+    unit and description read for `owner` (the object whose attributes fill their {braces}); the
+    FMU's description is `context` with the declared one in place of its "{}" (e.g. the channel
+    it belongs to: "elevator: {}")."""
 
     name: str
     default: object
     declaration: Declaration
     owner: object
+    context: str = "{}"
 
     @property
     def unit(self) -> str:
@@ -126,15 +129,16 @@ class FmuParameter(NamedTuple):
 
     @property
     def description(self) -> str:
-        return self.declaration.description_of(self.owner)
+        return self.context.replace("{}", self.declaration.description_of(self.owner))
 
 
-def fmu_parameters(values, prefix: str = "", owner=None) -> Iterator[FmuParameter]:
+def fmu_parameters(values, prefix: str = "", owner=None, context: str = "{}") -> Iterator[FmuParameter]:
     """The declared fields of the dataclass instance `values` as FMU parameters prefix + field, in
     field order, each with its value in `values` as the default; `owner` fills the braces of units
-    and descriptions (default: `values` itself)."""
+    and descriptions (default: `values` itself), `context` frames each description."""
     for name, d in declarations(type(values)).items():
-        yield FmuParameter(prefix + name, getattr(values, name), d, values if owner is None else owner)
+        yield FmuParameter(prefix + name, getattr(values, name), d, values if owner is None else owner,
+                           context)
 
 
 def with_defaults(component: str, values, defaults: dict) -> dict:

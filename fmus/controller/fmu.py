@@ -45,9 +45,7 @@ class Controller(SuiteSlave):
         self.declare_output("pitch_attitude_reference", 0.0, "rad",
                             "pitch attitude held (captured at engagement: initialisation)")
         self.declare_output("bank_angle_reference", 0.0, "rad", "bank angle held")
-        for q in PARAMETERS:  # declared once, as the fields of core.Gains (see parameters.py)
-            self.declare_parameter(q.name, q.default, q.unit, q.description,
-                                   min=q.declaration.fmi_min, max=q.declaration.fmi_max)
+        self.declare_parameters(PARAMETERS)  # declared once, as the fields of core.Gains
 
     def initialize_model(self) -> None:
         self._law = ControlLaw(gains_from_parameters({name: getattr(self, name)

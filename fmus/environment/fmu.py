@@ -2,15 +2,16 @@
 
 Inputs altitude (geopotential, m) and airspeed (m/s); outputs the ISA state, Mach, dynamic
 pressure, Dryden turbulence u/v/w (body axes), gust rates p/q/r and the steady wind (NED); the
-parameters of core.EnvironmentParameters and turbulence.TurbulenceParameters, under their names.
+parameters: the fields of turbulence.TurbulenceParameters and core.EnvironmentParameters, declared
+once there, under their names; parameters.py lists them.
 """
 from __future__ import annotations
 
 from ..common.fmi_frame import COMMUNICATION_STEP, SuiteSlave
-from ..common.parameters import declarations
 from .atmosphere import MAX_ALTITUDE, MIN_ALTITUDE
 from .core import OUTPUT_NAMES, EnvironmentModel, EnvironmentParameters
-from .turbulence import MIN_FILTER_AIRSPEED, PARAMETER_NAMES, TurbulenceParameters
+from .parameters import PARAMETER_DEFAULTS, PARAMETERS, environment_from_parameters
+from .turbulence import MIN_FILTER_AIRSPEED
 
 _OUTPUTS = {
     "temperature": ("K", "ISA static temperature T (eqs 36, 38, 40)"),
@@ -56,15 +57,11 @@ class Environment(SuiteSlave):
         for name in OUTPUT_NAMES:
             unit, text = _OUTPUTS[name]
             self.declare_output(name, at_start.outputs[name], unit, text)
-        for owner in (defaults.turbulence, defaults):
-            for name, d in declarations(type(owner)).items():
-                self.declare_parameter(name, getattr(owner, name), d.unit, d.description,
-                                       min=d.fmi_min, max=d.fmi_max)
+        self.declare_parameters(PARAMETERS)  # declared once, in the cores (see parameters.py)
 
     def initialize_model(self) -> None:
-        turbulence = TurbulenceParameters(**{name: getattr(self, name) for name in PARAMETER_NAMES})
-        self._model = EnvironmentModel(EnvironmentParameters(self.wind_speed, self.wind_direction,
-                                                             turbulence))
+        self._model = EnvironmentModel(environment_from_parameters(
+            {name: getattr(self, name) for name in PARAMETER_DEFAULTS}))
         # The step size is unknown before the first step: the stationary draw assumes the suite's.
         self._model.reset(self.altitude, self.airspeed, COMMUNICATION_STEP)
         self._publish()

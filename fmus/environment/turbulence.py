@@ -72,7 +72,7 @@ from scipy.linalg import solve_discrete_lyapunov
 from scipy.signal import lfilter
 
 from ..common.errors import InputError, ParameterError, check_range
-from ..common.parameters import check_declared, parameter
+from ..common.parameters import check_declared, declared, parameter
 
 FT = 0.3048  # m per ft
 KNOT = 1852.0 / 3600.0  # m/s per kt
@@ -204,9 +204,9 @@ class TurbulenceParameters:
     wingspan: float = parameter(
         9.5, "m", "wingspan b of the angular gust filters (section 11: 9.5 m)", low=0.0,
         low_open=True, high_open=True)
-    seed: int = parameter(  # the range is checked in validate: the message names the integer range
+    seed: int = parameter(  # an FMI Integer; validate checks the range with its integer ends
         1, "1", "seed of the turbulence noise generator (numpy PCG64), Integer in [0, 2147483647]; "
-        "the same seed gives the same turbulence")
+        "the same seed gives the same turbulence", low=0, high=2**31 - 1)
     turbulence_stationary_start: bool = parameter(
         True, "1", "true: the turbulence filters start from their stationary distribution (no "
         "start-up bias); false: from zero state, as the document (section 11)")
@@ -221,9 +221,11 @@ class TurbulenceParameters:
             raise ParameterError(
                 f"turbulence_intensity = {level!r} is not an intensity level; allowed: "
                 + ", ".join(f"{i} ({name})" for i, name in enumerate(INTENSITY_NAMES)))
-        check_declared(ParameterError, self, skip=("turbulence_intensity",))
-        if not isinstance(self.seed, int) or not 0 <= self.seed <= 2**31 - 1:
-            raise ParameterError(f"seed = {self.seed!r} is outside the allowed range [0, 2147483647]")
+        check_declared(ParameterError, self, skip=("turbulence_intensity", "seed"))
+        seed = declared(TurbulenceParameters, "seed")
+        if not isinstance(self.seed, int) or not seed.low <= self.seed <= seed.high:
+            raise ParameterError(f"seed = {self.seed!r} is outside the allowed range "
+                                 f"[{seed.low:d}, {seed.high:d}]")
         return self
 
     @property

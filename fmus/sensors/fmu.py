@@ -60,9 +60,7 @@ class Sensors(SuiteSlave):
                                     f"truth: the scale factor K of {p.quantity}_{a}_measured "
                                     "in this run (drawn or explicit)")
 
-        for q in PARAMETERS:  # declared once, in core.py (see parameters.py)
-            self.declare_parameter(q.name, q.default, q.unit, q.description,
-                                   min=q.declaration.fmi_min, max=q.declaration.fmi_max)
+        self.declare_parameters(PARAMETERS)  # declared once, in core.py (see parameters.py)
 
     def initialize_model(self) -> None:
         setup = imu_from_parameters({name: getattr(self, name) for name in PARAMETER_DEFAULTS})
