@@ -1,81 +1,154 @@
-"""Each parameter declared once (issue 17, item 3): the range a core's validation enforces and the
-min/max its FMU declares are one declaration (fmus/common/parameters.py). Checked at the edges:
-a value just outside a declared end is refused by the core, naming the FMU parameter; the end
-itself is refused exactly when the range is open there (a step of 1e-9 relative, or 1 for an
-Integer, is far above round-off and far below any physical margin); and the built FMU's
-modelDescription.xml carries the same finite ends as min/max, with the declared unit.
+"""Every FMU parameter is declared once (issue 17, item 3): for each of the five FMUs, the FMI
+declaration in the built FMU's modelDescription.xml and the core's validation agree, parameter by
+parameter.
+
+For each model, `PARAMETERS` (fmus/<model>/parameters.py, read from the field declarations next to
+the physics; the facade declares exactly these, in this order) is checked against the .fmu: the same parameters in the same order, each with the declared start
+value, unit, description and finite ends as min/max (absent where the range is unbounded). Then
+the core (built through the same `*_from_parameters` path the facade takes) is probed at every
+declared end: a value just outside a finite end is refused with a message naming the FMU
+parameter; the end itself is refused exactly when the range is open there; an infinite end is
+refused when open and accepted when closed. "Just outside" is 1e-9 relative (1 for an Integer):
+far above round-off, far below any physical margin. The FMU itself refuses what the core refuses
+(one parameter per kind, through fmpy).
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import pytest
-from fmu_harness import built_fmu, model_variables
+from fmu_harness import assert_parameter_refused, built_fmu, model_variables
 
-from f16sim.fmus.actuators.core import TABLE_1
-from f16sim.fmus.airframe.aircraft_data import F16_DOCUMENT
-from f16sim.fmus.airframe.core import InitialCondition
+from f16sim.fmus.actuators.core import ActuatorSystem
+from f16sim.fmus.actuators.parameters import PARAMETERS as ACTUATORS_PARAMETERS
+from f16sim.fmus.actuators.parameters import actuators_from_parameters
+from f16sim.fmus.airframe.core import DEFAULT_INPUTS, AirframeModel
+from f16sim.fmus.airframe.parameters import PARAMETERS as AIRFRAME_PARAMETERS
+from f16sim.fmus.airframe.parameters import airframe_from_parameters
 from f16sim.fmus.common.errors import ParameterError
-from f16sim.fmus.common.parameters import declarations
-from f16sim.fmus.environment.core import EnvironmentParameters
-from f16sim.fmus.environment.turbulence import TurbulenceParameters
-from f16sim.fmus.sensors.core import ACCELEROMETER, GYROSCOPE
+from f16sim.fmus.controller.core import ControlLaw
+from f16sim.fmus.controller.parameters import PARAMETERS as CONTROLLER_PARAMETERS
+from f16sim.fmus.controller.parameters import gains_from_parameters
+from f16sim.fmus.environment.core import EnvironmentModel
+from f16sim.fmus.environment.parameters import PARAMETERS as ENVIRONMENT_PARAMETERS
+from f16sim.fmus.environment.parameters import environment_from_parameters
+from f16sim.fmus.sensors.core import InertialMeasurementUnit
+from f16sim.fmus.sensors.parameters import PARAMETERS as SENSORS_PARAMETERS
+from f16sim.fmus.sensors.parameters import imu_from_parameters
 
-# (FMU model, a default instance of the dataclass, the FMU parameter name's prefix)
-OWNERS = [("Airframe", F16_DOCUMENT, ""), ("Airframe", InitialCondition(), "initial_"),
-          *[("Actuators", p, f"{p.name}_") for p in TABLE_1],
-          ("Environment", TurbulenceParameters(), ""),
-          ("Environment", EnvironmentParameters(), ""),
-          ("Sensors", ACCELEROMETER, "accel_"), ("Sensors", GYROSCOPE, "gyro_")]
-CASES = [(model, owner, prefix, name) for model, owner, prefix in OWNERS
-         for name, d in declarations(type(owner)).items() if d.bounded]
+H = 1e-3
 
 
-def _refused(owner, name: str, value) -> str | None:
-    """The core's message for `owner` with `name` = value, or None if it accepts it."""
+def _build_airframe(values: dict) -> None:
+    """The airframe model as the Airframe facade builds it (its constructor checks the settings)."""
+    setup = airframe_from_parameters(values)
+    AirframeModel(setup.aircraft, setup.initial, setup.gravity, DEFAULT_INPUTS, setup.max_internal_step)
+
+
+def _build_actuators(values: dict) -> None:
+    """The actuator system as the Actuators facade builds it, started at its initial positions."""
+    setup = actuators_from_parameters(values)
+    ActuatorSystem(setup.channels, setup.delay_model).reset_to_positions(setup.initial_positions)
+
+
+def _build_environment(values: dict) -> None:
+    """The environment as the Environment facade builds it, reset at 10 m and 200 m/s."""
+    EnvironmentModel(environment_from_parameters(values)).reset(10.0, 200.0, H)
+
+
+def _build_imu(values: dict) -> None:
+    """The IMU as the Sensors facade builds it, stepped once (the step checks what needs h)."""
+    setup = imu_from_parameters(values)
+    imu = InertialMeasurementUnit(setup.accel, setup.gyro, setup.seed, scale_factors=setup.scale_factors,
+                                  sample_period=setup.sample_period)
+    imu.step((0.0, 0.0, -9.81), (0.0, 0.0, 0.0), H)
+
+
+def _build_controller(values: dict) -> None:
+    ControlLaw(gains_from_parameters(values))
+
+
+# model -> (its parameters, a function building the core from parameter values, values every probe
+# also sets: the explicit scale factors are checked only when they are used)
+MODELS = {
+    "Airframe": (AIRFRAME_PARAMETERS, _build_airframe, {}),
+    "Actuators": (ACTUATORS_PARAMETERS, _build_actuators, {}),
+    "Environment": (ENVIRONMENT_PARAMETERS, _build_environment, {}),
+    "Sensors": (SENSORS_PARAMETERS, _build_imu, {"use_explicit_scale_factor": True}),
+    "Controller": (CONTROLLER_PARAMETERS, _build_controller, {}),
+}
+CASES = [(model, q) for model, (parameters, _, _) in MODELS.items() for q in parameters
+         if q.declaration.bounded]
+
+
+def _start_text(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return str(value)
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_the_fmu_declares_each_parameter_as_the_core_does(model):
+    parameters, _, _ = MODELS[model]
+    _, variables, _ = model_variables(built_fmu(model))
+    declared = [v for v in variables if v.get("causality") == "parameter"]
+    assert [v.get("name") for v in declared] == [q.name for q in parameters]
+    for v, q in zip(declared, parameters):
+        element = v[0]
+        assert v.get("description") == q.description, q.name
+        if isinstance(q.default, float):
+            assert element.tag == "Real" and element.get("unit") == q.unit, q.name
+            # Written with 16 significant digits (Table 1's rates in rad/s): equal to 1e-15 relative.
+            assert float(element.get("start")) == pytest.approx(q.default, rel=1e-15, abs=0.0), q.name
+        else:
+            assert element.tag == {bool: "Boolean", int: "Integer", str: "String"}[type(q.default)], q.name
+            assert element.get("start") == _start_text(q.default), q.name
+        for attribute, end in (("min", q.declaration.fmi_min), ("max", q.declaration.fmi_max)):
+            text = element.get(attribute)
+            assert (text is None) == (end is None), (q.name, attribute)
+            if end is not None:
+                # The frame writes min/max with 16 significant digits: equal to 1e-15 relative.
+                assert float(text) == pytest.approx(end, rel=1e-15, abs=0.0), (q.name, attribute)
+
+
+def _refused(model: str, name: str, value) -> str | None:
+    """The core's message for parameter `name` = value (others at their defaults), or None."""
+    _, build, always = MODELS[model]
     try:
-        dataclasses.replace(owner, **{name: value}).validate()
+        build({**always, name: value})
     except ParameterError as exc:
         return str(exc)
     return None
 
 
-def _outside(end: float, integer: bool, direction: int):
-    return end + direction if integer else end + direction * max(1.0, abs(end)) * 1e-9
-
-
-@pytest.mark.parametrize("model, owner, prefix, name", CASES,
-                         ids=[f"{m}.{p}{n}" for m, _, p, n in CASES])
-def test_the_core_refuses_what_the_declaration_excludes(model, owner, prefix, name):
-    d = declarations(type(owner))[name]
-    integer = isinstance(getattr(owner, name), int)
+@pytest.mark.parametrize("model, q", CASES, ids=[f"{m}.{q.name}" for m, q in CASES])
+def test_the_core_refuses_exactly_what_the_declaration_excludes(model, q):
+    d, integer = q.declaration, isinstance(q.default, int)
+    assert _refused(model, q.name, q.default) is None  # the default is inside its own range
     for end, is_open, direction in ((d.low, d.low_open, -1), (d.high, d.high_open, +1)):
-        if not math.isfinite(end):
-            continue
-        message = _refused(owner, name, _outside(end, integer, direction))
-        assert message is not None and message.startswith(f"{prefix}{name} = "), (name, message)
-        at_end = _refused(owner, name, int(end) if integer else end)
-        assert (at_end is not None) == is_open, (name, end, at_end)
+        if math.isfinite(end):
+            outside = end + direction if integer else end + direction * max(1.0, abs(end)) * 1e-9
+            message = _refused(model, q.name, outside)
+            assert message is not None and message.startswith(f"{q.name} = "), (q.name, message)
+            assert (_refused(model, q.name, end) is not None) == is_open, (q.name, end)
+        elif not integer:
+            # An infinite end: infinity itself is refused when the end is open, accepted when closed.
+            assert (_refused(model, q.name, end) is not None) == is_open, (q.name, end)
 
 
-@pytest.mark.parametrize("model", sorted({m for m, _, _ in OWNERS}))
-def test_the_fmu_declares_the_same_unit_and_finite_ends(model):
-    _, variables, _ = model_variables(built_fmu(model))
-    declared = {v.get("name"): v[0] for v in variables if v.get("causality") == "parameter"}
-    checked = 0
-    for m, owner, prefix in OWNERS:
-        if m != model:
-            continue
-        for name, d in declarations(type(owner)).items():
-            element = declared[prefix + name]
-            for attribute, end in (("min", d.fmi_min), ("max", d.fmi_max)):
-                text = element.get(attribute)
-                # The frame writes min/max with 16 significant digits: equal to 1e-15 relative.
-                assert (text is None) == (end is None), (prefix + name, attribute)
-                if end is not None:
-                    assert float(text) == pytest.approx(end, rel=1e-15, abs=0.0), (prefix + name, attribute)
-            if element.tag == "Real":
-                assert element.get("unit") == d.unit_of(owner), prefix + name
-            checked += 1
-    assert checked >= 10
+@pytest.mark.parametrize("model, name, value, expected", [
+    ("Airframe", "cg_position", 1.5, "cg_position = 1.5 is outside the allowed range [0, 1]"),
+    ("Airframe", "max_internal_step", 0.0, "max_internal_step = 0 is outside the allowed range (0, inf) s"),
+    ("Actuators", "elevator_wn", 0.0, "elevator_wn = 0 is outside the allowed range (0, inf) rad/s"),
+    ("Environment", "seed", -1, "seed = -1 is outside the allowed range [0, 2147483647]"),
+    ("Sensors", "accel_wn", 0.0, "accel_wn = 0 is outside the allowed range (0, inf) rad/s"),
+    ("Sensors", "gyro_bias_sigma", -1e-3, "gyro_bias_sigma = -0.001 is outside the allowed range [0, inf) rad/s"),
+    ("Sensors", "seed", -1, "seed = -1 is outside the allowed range [0, 2.14748e+09]"),
+    ("Controller", "bank_angle_reference_value", 2.0,
+     "bank_angle_reference_value = 2 is outside the allowed range [-1.5708, 1.5708] rad"),
+    ("Controller", "yaw_washout_time_constant", 2e3,
+     "yaw_washout_time_constant = 2000 is outside the allowed range [0.001, 1000] s"),
+])
+def test_the_fmu_refuses_what_the_core_refuses(model, name, value, expected):
+    assert _refused(model, name, value).startswith(expected)
+    assert_parameter_refused(built_fmu(model), name, value, expected)
