@@ -6,7 +6,11 @@ dataclass field metadata. The core's validation and the facade's FMI declaration
         airspeed: float = parameter(200.0, "m/s", "V0 ...", low=0.0, high_open=True)
 
     check_declared(ParameterError, self, prefix="initial_")         # in validate()
-    slave.declare_parameter(..., min=declared(f).fmi_min, max=...)   # in the facade
+
+Each FMU lists its parameters once, in fmus/<model>/parameters.py, as `FmuParameter`s read from
+these declarations (`fmu_parameters`), with the `*_from_parameters` function that builds the core
+from their values; its facade declares them in one line, `self.declare_parameters(PARAMETERS)`
+(fmi_frame.SuiteSlave), and passes its values to that function in `initialize_model`.
 
 The range is the one `errors.check_range` checks, open or closed at each end; the FMI min/max
 are its finite ends (FMI's min and max are closed: an open end such as mass > 0 is declared as
