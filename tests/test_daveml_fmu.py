@@ -102,8 +102,8 @@ def test_fmpy_hostile_names_in_a_valid_model_run_nothing(airframe, tmp_path, mon
 
 def with_aero_model(fmu: Path, target: Path, aero_model: Path) -> Path:
     """A copy of the Airframe FMU whose defaults are aircraft = "nasa_f16" and aero_model = the
-    given file, in its modelDescription and in the table of defaults the facade declares them from
-    (airframe/parameters.py).
+    given file, in its modelDescription and in the declarations the facade declares them from
+    (airframe/data_sets.py, AircraftChoice).
 
     The checker sets no String variable (its input files carry Real, Integer and Boolean inputs
     only), and an FMU applies its own defaults (the host need not set them), so a host that
@@ -118,12 +118,12 @@ def with_aero_model(fmu: Path, target: Path, aero_model: Path) -> Path:
                     if variable.get("name") in defaults:
                         variable.find("String").set("start", defaults[variable.get("name")])
                 data = ET.tostring(root, encoding="UTF-8", xml_declaration=True)
-            elif item.filename.endswith("/airframe/parameters.py"):
+            elif item.filename.endswith("/airframe/data_sets.py"):
                 text = data.decode()
                 for name, old in (("aircraft", '"document"'), ("aero_model", '""')):
-                    declaration = f'"{name}": {old},'
+                    declaration = f'{name}: str = parameter({old},'
                     assert text.count(declaration) == 1, declaration  # the defaults as this test knows them
-                    text = text.replace(declaration, f'"{name}": {defaults[name]!r},')
+                    text = text.replace(declaration, f'{name}: str = parameter({defaults[name]!r},')
                 data = text.encode()
             out.writestr(item, data)
     return target
