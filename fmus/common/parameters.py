@@ -6,7 +6,11 @@ dataclass field metadata. The core's validation and the facade's FMI declaration
         airspeed: float = parameter(200.0, "m/s", "V0 ...", low=0.0, high_open=True)
 
     check_declared(ParameterError, self, prefix="initial_")         # in validate()
-    slave.declare_parameter(..., min=declared(f).fmi_min, max=...)   # in the facade
+
+Each FMU lists its parameters once, in fmus/<model>/parameters.py, as `FmuParameter`s read from
+these declarations (`fmu_parameters`), with the `*_from_parameters` function that builds the core
+from their values; its facade declares them in one line, `self.declare_parameters(PARAMETERS)`
+(fmi_frame.SuiteSlave), and passes its values to that function in `initialize_model`.
 
 The range is the one `errors.check_range` checks, open or closed at each end; the FMI min/max
 are its finite ends (FMI's min and max are closed: an open end such as mass > 0 is declared as
@@ -113,12 +117,15 @@ def check_declared(error: type[ModelError], owner, prefix: str = "", skip=()) ->
 
 class FmuParameter(NamedTuple):
     """One FMU parameter as its facade declares it: name, start value and Declaration, with the
-    unit and description read for `owner` (the object whose attributes fill their {braces})."""
+    unit and description read for `owner` (the object whose attributes fill their {braces}); the
+    FMU's description is `context` with the declared one in place of its "{}" (e.g. the channel
+    it belongs to: "elevator: {}")."""
 
     name: str
     default: object
     declaration: Declaration
     owner: object
+    context: str = "{}"
 
     @property
     def unit(self) -> str:
@@ -126,15 +133,16 @@ class FmuParameter(NamedTuple):
 
     @property
     def description(self) -> str:
-        return self.declaration.description_of(self.owner)
+        return self.context.replace("{}", self.declaration.description_of(self.owner))
 
 
-def fmu_parameters(values, prefix: str = "", owner=None) -> Iterator[FmuParameter]:
+def fmu_parameters(values, prefix: str = "", owner=None, context: str = "{}") -> Iterator[FmuParameter]:
     """The declared fields of the dataclass instance `values` as FMU parameters prefix + field, in
     field order, each with its value in `values` as the default; `owner` fills the braces of units
-    and descriptions (default: `values` itself)."""
+    and descriptions (default: `values` itself), `context` frames each description."""
     for name, d in declarations(type(values)).items():
-        yield FmuParameter(prefix + name, getattr(values, name), d, values if owner is None else owner)
+        yield FmuParameter(prefix + name, getattr(values, name), d, values if owner is None else owner,
+                           context)
 
 
 def with_defaults(component: str, values, defaults: dict) -> dict:
