@@ -5,8 +5,8 @@
 Reports microseconds per 1 ms step and the real-time factor (simulated time / wall time), medians
 over the repeats; core and FMU are measured alternately so machine noise hits both alike. The
 inputs change every step (a climb with varying airspeed), as in a coupled run, so the turbulence
-filter coefficients and the ISA are recomputed at every step; the vectorised `run()` used for
-long statistical records is timed as well, for reference.
+filter coefficients and the ISA are recomputed at every step; the vectorised run (orchestrator/analysis/turbulence_spectra.py) used
+for long statistical records is timed as well, for reference.
 """
 from __future__ import annotations
 
@@ -23,6 +23,7 @@ from f16sim.fmus.environment.turbulence import (
     DrydenTurbulence,
     TurbulenceParameters,
 )
+from f16sim.orchestrator.analysis.turbulence_spectra import run_vectorised
 from timing import H, arguments, core_and_fmu, report
 
 PARAMETERS = {"turbulence_intensity": MODERATE, "seed": 1}
@@ -47,7 +48,7 @@ def time_vectorised(steps: int) -> float:
     turbulence = DrydenTurbulence(TurbulenceParameters(**PARAMETERS))
     turbulence.reset(300.0, 200.0, H)
     start = time.perf_counter()
-    turbulence.run(steps, 300.0, 200.0, H)
+    run_vectorised(turbulence, steps, 300.0, 200.0, H)
     return time.perf_counter() - start
 
 
@@ -55,8 +56,8 @@ def main() -> None:
     args = arguments(__doc__)
     results = core_and_fmu("Environment", time_core, ("altitude", "airspeed"), OUTPUT_NAMES, inputs,
                            args.steps, args.repeats, parameters=PARAMETERS,
-                           extras={"core run()": lambda: time_vectorised(100 * args.steps)})
-    report(results, {"core": args.steps, "FMU via fmpy": args.steps, "core run()": 100 * args.steps})
+                           extras={"vectorised run": lambda: time_vectorised(100 * args.steps)})
+    report(results, {"core": args.steps, "FMU via fmpy": args.steps, "vectorised run": 100 * args.steps})
 
 if __name__ == "__main__":
     main()

@@ -4,7 +4,8 @@
                 (profiles), the generated scenario reference (reference, docs/scenarios.md)
     cosim/      how it is flown: the system description (system), FMU instances by name
                 (fmu_instance), the fixed-step master (master)
-    analysis/   questions asked of the physics cores directly: trim, linearize
+    analysis/   questions asked of the physics cores directly: trim, linearize,
+                turbulence_spectra (Dryden PSDs and long turbulence records)
     io/         what a run leaves: run folders (results), plots, the SSP export and its hosts
     campaign    Monte Carlo campaigns over scenarios, on Dask
     run         one scenario end to end: build, fly, write the run folder and plots

@@ -3,9 +3,9 @@
     python scripts/plot_turbulence_psd.py turbulence.png [--altitude 300] [--airspeed 200]
         [--intensity 2] [--seed 1] [--step 0.001] [--samples 4194304]
 
-Runs the Environment FMU's turbulence core (the same recursion the FMU steps; `run()` vectorises
-it) at constant altitude and airspeed, then plots for u, v, w (m/s) and p, q, r (rad/s): the first
-60 s of the record with +-sigma lines, and the one-sided Welch PSD per Hz (Hann, 50 % overlap)
+Runs the Environment FMU's turbulence core (the same recursion the FMU steps, vectorised by
+orchestrator/analysis/turbulence_spectra.py) at constant altitude and airspeed, then plots for
+u, v, w (m/s) and p, q, r (rad/s): the first 60 s of the record with +-sigma lines, and the one-sided Welch PSD per Hz (Hann, 50 % overlap)
 with the analytic MIL-HDBK-1797 PSD, G(f) = 2 pi Phi(omega = 2 pi f), over it.
 """
 from __future__ import annotations
@@ -21,7 +21,8 @@ import numpy as np  # noqa: E402
 from scipy import signal  # noqa: E402
 
 from f16sim.fmus.environment.turbulence import (  # noqa: E402
-    INTENSITY_NAMES, OUTPUT_NAMES, DrydenTurbulence, TurbulenceParameters, dryden_psd)
+    INTENSITY_NAMES, OUTPUT_NAMES, DrydenTurbulence, TurbulenceParameters)
+from f16sim.orchestrator.analysis.turbulence_spectra import dryden_psd, run_vectorised  # noqa: E402
 
 UNITS = {"u": "m/s", "v": "m/s", "w": "m/s", "p": "rad/s", "q": "rad/s", "r": "rad/s"}
 LABELS = {"u": "turbulence_u", "v": "turbulence_v", "w": "turbulence_w",
@@ -43,7 +44,7 @@ def main() -> None:
     params = TurbulenceParameters(turbulence_intensity=args.intensity, seed=args.seed)
     turbulence = DrydenTurbulence(params)
     turbulence.reset(args.altitude, args.airspeed, args.step)
-    record = turbulence.run(args.samples, args.altitude, args.airspeed, args.step)
+    record = run_vectorised(turbulence, args.samples, args.altitude, args.airspeed, args.step)
     scales = turbulence.scales(args.altitude)
 
     fs = 1.0 / args.step

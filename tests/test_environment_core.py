@@ -27,9 +27,9 @@ from f16sim.fmus.environment.turbulence import (
     DrydenTurbulence,
     TurbulenceParameters,
     TurbulenceScales,
-    dryden_psd,
     turbulence_scales,
 )
+from f16sim.orchestrator.analysis.turbulence_spectra import dryden_psd, run_vectorised
 from scipy import integrate, signal
 from scipy.linalg import toeplitz
 
@@ -399,7 +399,7 @@ def analytic_variance(name, s, v, b) -> float:
 
 
 def test_analytic_psd_of_the_model_module_is_the_handbook_spectrum():
-    """dryden_psd (used by the plot script) equals the MIL-F-8785C spatial form above, and the
+    """dryden_psd (orchestrator/analysis, used by the plot script) equals the MIL-F-8785C spatial form above, and the
     spatial form integrates to sigma^2 (its normalisation)."""
     s = turbulence_scales(300.0, MODERATE)
     omega = np.geomspace(1e-3, 1e3, 200)
@@ -428,11 +428,11 @@ NOVERLAP = NPERSEG // 2
 def long_record() -> np.ndarray:
     turbulence = DrydenTurbulence(PSD_PARAMS)
     turbulence.reset(0.0, V_PSD, H)
-    return turbulence.run(N_RECORD, 0.0, V_PSD, H)
+    return run_vectorised(turbulence, N_RECORD, 0.0, V_PSD, H)
 
 
 def test_vectorised_run_equals_the_step_path():
-    """run() (lfilter per lag) and step() (the FMU's path) give the same series, also across
+    """run_vectorised (lfilter per lag) and step() (the FMU's path) give the same series, also across
     changes of the inputs between runs: same noise rows, same recursion, same carried state.
     Only the operation order differs: the difference stays at rounding level (each lag's gain
     1/(1 - a) ~ T/h <= 3000 on a 1e-16 relative error per step)."""
@@ -444,11 +444,11 @@ def test_vectorised_run_equals_the_step_path():
     for n, altitude, airspeed, h in ((1500, 100.0, 150.0, H), (700, 450.0, 60.0, 2 * H),
                                      (3000, 2500.0, 220.0, H), (1, 2500.0, 0.0, H)):
         by_step = stepped(a, n, altitude, airspeed, h)
-        by_run = b.run(n, altitude, airspeed, h)
+        by_run = run_vectorised(b, n, altitude, airspeed, h)
         scale = np.abs(by_step).max()
         assert np.all(np.abs(by_step - by_run) <= 1e-12 * scale)
         assert np.allclose(a.outputs, b.outputs, rtol=0, atol=1e-12 * scale)
-    assert b.run(0, 0.0, V_PSD, H).shape == (0, 6)
+    assert run_vectorised(b, 0, 0.0, V_PSD, H).shape == (0, 6)
 
 
 def welch_band_sigma(expected: np.ndarray, n_segments: int) -> float:
@@ -552,7 +552,7 @@ def test_sample_sigma_matches_the_table_at_medium_altitude():
     assert s.sigma_u == pytest.approx((10.1 + (altitude / FT - 7500) / 7500 * (8.0 - 10.1)) * FT, rel=1e-12)
     turbulence = DrydenTurbulence(params)
     turbulence.reset(altitude, v, h)
-    record = turbulence.run(n, altitude, v, h)
+    record = run_vectorised(turbulence, n, altitude, v, h)
     for column, name in enumerate("uvw"):
         sigma = getattr(s, f"sigma_{name}")
         sd = record_variance_sd(name, s, v, params.wingspan, n * h)
@@ -580,7 +580,7 @@ def test_different_seeds_give_uncorrelated_series(long_record):
     = (1/(2 T sigma^4)) integral_0^inf G^2 df (Bartlett), i.e. about 1/N_eff; within Z_SIGMA sd."""
     other = DrydenTurbulence(replace(PSD_PARAMS, seed=12))
     other.reset(0.0, V_PSD, H)
-    second = other.run(N_RECORD, 0.0, V_PSD, H)
+    second = run_vectorised(other, N_RECORD, 0.0, V_PSD, H)
     for column, name in enumerate(COMPONENTS):
         x, y = long_record[:, column], second[:, column]
         r = np.sum(x * y) / math.sqrt(np.sum(x * x) * np.sum(y * y))
@@ -601,7 +601,7 @@ def test_intensity_none_gives_exactly_zero_turbulence():
             records.append([model.outputs[n] for n in ("turbulence_u", "turbulence_v", "turbulence_w",
                                                        "gust_p", "gust_q", "gust_r")])
         assert all(value == 0.0 for row in records for value in row)
-        assert not np.any(model.turbulence.run(10000, 3000.0, 200.0, H))
+        assert not np.any(run_vectorised(model.turbulence, 10000, 3000.0, 200.0, H))
 
 
 # ==================================================================================================
@@ -613,7 +613,7 @@ ENSEMBLE_V = 200.0
 
 def ensemble(members: int, start_altitude: float, schedule, stationary: bool = True) -> list[np.ndarray]:
     """Reset `members` seeds at (start_altitude, ENSEMBLE_V), run them through schedule =
-    [(n_steps, altitude, airspeed, h), ...] with step() (short entries) or run() (long ones, equal
+    [(n_steps, altitude, airspeed, h), ...] with step() (short entries) or run_vectorised (long ones, equal
     to step: see test_vectorised_run_equals_the_step_path); return the outputs of every member at
     the start and after each entry: arrays (members, 6)."""
     snapshots = [np.empty((members, 6)) for _ in range(len(schedule) + 1)]
@@ -624,7 +624,7 @@ def ensemble(members: int, start_altitude: float, schedule, stationary: bool = T
         snapshots[0][seed] = t.outputs
         for i, (n, altitude, airspeed, h) in enumerate(schedule, start=1):
             if n > 10:
-                t.run(n, altitude, airspeed, h)
+                run_vectorised(t, n, altitude, airspeed, h)
             else:
                 for _ in range(n):
                     t.step(altitude, airspeed, h)

@@ -69,7 +69,6 @@ from typing import NamedTuple
 
 import numpy as np
 from scipy.linalg import solve_discrete_lyapunov
-from scipy.signal import lfilter
 
 from ..common.errors import InputError, ParameterError, check_range
 from ..common.parameters import check_declared, parameter
@@ -276,30 +275,6 @@ def dryden_filters(scales: TurbulenceScales, airspeed: float, wingspan: float) -
     )
 
 
-def dryden_psd(omega: np.ndarray, scales: TurbulenceScales, airspeed: float,
-               wingspan: float) -> dict[str, np.ndarray]:
-    """Analytic one-sided PSDs per rad/s, |H(j omega)|^2, of u, v, w (m^2/s^2 per rad/s) and
-    p, q, r ((rad/s)^2 per rad/s) at circular frequencies omega (rad/s); V floored like the filters.
-    With T = 2 L/V: |(1 + sqrt(3) T j omega)/(1 + T j omega)^2|^2
-    = (1 + 3 (T omega)^2)/(1 + (T omega)^2)^2."""
-    f = dryden_filters(scales, airspeed, wingspan)
-    v = max(airspeed, MIN_FILTER_AIRSPEED)
-    omega = np.asarray(omega, dtype=float)
-
-    def lateral(gain, t):  # the v and w form (eqs 47-48)
-        return gain**2 * (1.0 + 3.0 * (t * omega) ** 2) / (1.0 + (t * omega) ** 2) ** 2
-
-    psd_v, psd_w = lateral(f.c_v, f.t_v), lateral(f.c_w, f.t_w)
-    return {
-        "u": f.c_u**2 / (1.0 + (f.t_u * omega) ** 2),
-        "v": psd_v,
-        "w": psd_w,
-        "p": f.c_p**2 / (1.0 + (f.t_p * omega) ** 2),
-        "q": (omega / v) ** 2 / (1.0 + (f.t_p * omega) ** 2) * psd_w,
-        "r": (omega / v) ** 2 / (1.0 + (f.t_r * omega) ** 2) * psd_v,
-    }
-
-
 class _Coefficients(NamedTuple):
     """Trapezoidal (Tustin) coefficients of one step: a lag x' = (c in - x)/T advances as
     x+ = a x + k c (in + in+), a = (1 - beta)/(1 + beta), k = beta/(1 + beta), beta = h/(2T).
@@ -379,8 +354,9 @@ class DrydenTurbulence:
     the four noises (the trapezoidal rule uses the noise at both ends of a step).
 
     reset(h_alt, V, h) sets the initial state; step(h_alt, V, h) advances one step of h seconds with
-    altitude and airspeed held over it; run(n, h_alt, V, h) advances n steps at constant inputs in
-    one vectorised call (same recursion as step, equal to it within rounding; see tests).
+    altitude and airspeed held over it. For long statistical records at constant inputs,
+    orchestrator/analysis/turbulence_spectra.py advances the same recursion vectorised, through
+    `coefficients`, `take_noise`, `output_values` and `filter_state`/`set_filter_state`.
     """
 
     def __init__(self, params: TurbulenceParameters = TurbulenceParameters()):
@@ -424,7 +400,7 @@ class DrydenTurbulence:
         a[w2, w2], a[w2, w1] = -1.0 / f.t_w, 1.0 / f.t_w
         a[q, q], a[q, w1], a[q, w2] = -1.0 / f.t_p, SQRT3 / f.t_p, (1.0 - SQRT3) / f.t_p
         a[r, r], a[r, v1], a[r, v2] = -1.0 / f.t_r, SQRT3 / f.t_r, (1.0 - SQRT3) / f.t_r
-        c = np.array([self._output_values(tuple(col)) for col in np.eye(8)]).T
+        c = np.array([self.output_values(tuple(col)) for col in np.eye(8)]).T
         return a, b, c
 
     def discrete_model(self, altitude: float, airspeed: float, step_size: float,
@@ -463,11 +439,11 @@ class DrydenTurbulence:
             self._x = tuple(float(d) * k for d, k in zip(draw[:8], sigma))
             self._n = tuple(float(d) for d in draw[8:])
         self._key = None
-        self.outputs = self._output_values(self._x)
+        self.outputs = self.output_values(self._x)
 
     def step(self, altitude: float, airspeed: float, step_size: float) -> None:
         """Advance by step_size seconds with altitude (m) and airspeed (m/s) held over the step."""
-        c = self._coefficients_for(altitude, airspeed, step_size)
+        c = self.coefficients(altitude, airspeed, step_size)
         if self._next_row == len(self._block_array):
             self._draw_block()
         if self._block is None:  # rows as Python floats: indexing them is cheaper than numpy's
@@ -476,43 +452,10 @@ class DrydenTurbulence:
         self._next_row += 1
         self._x = _advance(self._x, self._n, n_new, c)
         self._n = n_new
-        self.outputs = self._output_values(self._x)
+        self.outputs = self.output_values(self._x)
 
-    def run(self, n_steps: int, altitude: float, airspeed: float, step_size: float) -> np.ndarray:
-        """n_steps steps at constant inputs, vectorised (scipy.signal.lfilter per lag); returns the
-        outputs after each step, shape (n_steps, 6), and leaves the state where n_steps calls of
-        step() would have left it (same noise samples; values equal within rounding)."""
-        c = self._coefficients_for(altitude, airspeed, step_size)
-        if n_steps <= 0:
-            return np.empty((0, 6))
-        noise = self._take_noise(n_steps)
-        x_u, x_v1, x_v2, x_w1, x_w2, x_p, x_q, x_r = self._x
-        n_old = self._n
-
-        def lag(a, k, old_input, inputs, x0):  # x[j+1] = a x[j] + k (in[j] + in[j+1])
-            return lfilter([k, k], [1.0, -a], inputs, zi=[a * x0 + k * old_input])[0]
-
-        u = lag(c.a_u, c.g_u, n_old[0], noise[:, 0], x_u)
-        v1 = lag(c.a_v, c.g_v, n_old[1], noise[:, 1], x_v1)
-        v2 = lag(c.a_v, c.k_v, x_v1, v1, x_v2)
-        w1 = lag(c.a_w, c.g_w, n_old[2], noise[:, 2], x_w1)
-        w2 = lag(c.a_w, c.k_w, x_w1, w1, x_w2)
-        p = lag(c.a_p, c.g_p, n_old[3], noise[:, 3], x_p)
-        v = SQRT3 * v1 + (1.0 - SQRT3) * v2
-        w = SQRT3 * w1 + (1.0 - SQRT3) * w2
-        q = lag(c.a_p, c.k_p, SQRT3 * x_w1 + (1.0 - SQRT3) * x_w2, w, x_q)
-        r = lag(c.a_r, c.k_r, SQRT3 * x_v1 + (1.0 - SQRT3) * x_v2, v, x_r)
-        states = (u, v1, v2, w1, w2, p, q, r)
-        outputs = np.empty((n_steps, 6))
-        for column, values in enumerate(self._output_values(states)):
-            outputs[:, column] = values
-        self._x = tuple(float(s[-1]) for s in states)
-        self._n = tuple(float(s) for s in noise[-1])
-        self.outputs = tuple(float(y) for y in outputs[-1])
-        return outputs
-
-    # -- internals ---------------------------------------------------------------------------------------
-    def _output_values(self, x):
+    # -- the pieces of a step, for vectorised analysis runs (orchestrator/analysis) ----------------
+    def output_values(self, x):
         """(u, v, w, p, q, r) from the states (floats or arrays alike)."""
         x_u, x_v1, x_v2, x_w1, x_w2, x_p, x_q, x_r = x
         v = SQRT3 * x_v1 + (1.0 - SQRT3) * x_v2
@@ -523,13 +466,25 @@ class DrydenTurbulence:
             return (x_u, v, w, quarter * (w - v), math.pi / (3.0 * self._b) * w, quarter * (v + w))
         return (x_u, v, w, x_p, -self._q_scale * (w - x_q), self._r_scale * (v - x_r))
 
-    def _coefficients_for(self, altitude: float, airspeed: float, step_size: float) -> _Coefficients:
+    def coefficients(self, altitude: float, airspeed: float, step_size: float) -> _Coefficients:
+        """The Tustin coefficients step() uses at these inputs (computed when they change)."""
         key = (altitude, airspeed, step_size)
         if key != self._key:
             self._check_step(step_size)
             self._coeffs = _coefficients(self.filters(altitude, airspeed), step_size)
             self._key = key
         return self._coeffs
+
+    @property
+    def filter_state(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """(the eight lag states, STATE_NAMES; the last unit noise sample of each noise, NOISE_NAMES)."""
+        return self._x, self._n
+
+    def set_filter_state(self, states, last_noise) -> None:
+        """Continue from these lag states and last noise samples (what step() would have left)."""
+        self._x = tuple(float(x) for x in states)
+        self._n = tuple(float(n) for n in last_noise)
+        self.outputs = self.output_values(self._x)
 
     @staticmethod
     def _check_step(step_size: float) -> None:
@@ -541,8 +496,8 @@ class DrydenTurbulence:
         self._block = None
         self._next_row = 0
 
-    def _take_noise(self, n: int) -> np.ndarray:
-        """The next n noise rows, exactly the rows n calls of step() would use."""
+    def take_noise(self, n: int) -> np.ndarray:
+        """The next n unit noise rows (NOISE_NAMES), exactly the rows n calls of step() would use."""
         parts = []
         while n > 0:
             if self._next_row == len(self._block_array):
