@@ -61,14 +61,20 @@ def check_airspeed(airspeed: float) -> float:
 class EnvironmentModel:
     """The environment at the aircraft: reset() at t = 0, then step() once per communication step.
 
-    After either, `outputs` maps every name of OUTPUT_NAMES to its value at the end of the step.
+    After either, `output_values` holds the value of every output (OUTPUT_NAMES order) at the end
+    of the step, and `outputs` maps their names to them.
     """
 
     def __init__(self, params: EnvironmentParameters = EnvironmentParameters()):
         self.params = params.validate()
         self.turbulence = DrydenTurbulence(params.turbulence)
         self._wind = steady_wind_ned(params.wind_speed, params.wind_direction)
-        self.outputs: dict[str, float] = {}
+        self.output_values: tuple[float, ...] = ()
+
+    @property
+    def outputs(self) -> dict[str, float]:
+        """Every output by name (OUTPUT_NAMES), SI units."""
+        return dict(zip(OUTPUT_NAMES, self.output_values))
 
     def reset(self, altitude: float, airspeed: float, step_size: float = NOMINAL_STEP) -> None:
         """Initial outputs for the inputs at t = 0; the turbulence filters start from their stationary
@@ -81,12 +87,12 @@ class EnvironmentModel:
     def step(self, altitude: float, airspeed: float, step_size: float) -> None:
         """Advance by step_size (s) with altitude (m, geopotential) and airspeed (m/s) held."""
         air = isa(altitude)
-        check_airspeed(airspeed)
+        if not 0.0 <= airspeed < math.inf:  # one comparison per step; the check gives the message
+            check_airspeed(airspeed)
         self.turbulence.step(altitude, airspeed, step_size)
         self._publish(air, airspeed)
 
     def _publish(self, air: AtmosphereState, airspeed: float) -> None:
-        values = (*air, airspeed / air.speed_of_sound,  # eq 45
-                  0.5 * air.density * airspeed * airspeed,  # eq 43
-                  *self.turbulence.outputs, *self._wind)
-        self.outputs = dict(zip(OUTPUT_NAMES, values))
+        self.output_values = (*air, airspeed / air.speed_of_sound,  # eq 45
+                              0.5 * air.density * airspeed * airspeed,  # eq 43
+                              *self.turbulence.outputs, *self._wind)

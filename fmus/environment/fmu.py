@@ -74,4 +74,5 @@ class Environment(SuiteSlave):
         self._publish()
 
     def _publish(self) -> None:
-        self.__dict__.update(self._model.outputs)  # the FMI variables are plain instance attributes
+        # The FMI variables are plain instance attributes: one dict update sets all 15 outputs.
+        vars(self).update(zip(OUTPUT_NAMES, self._model.output_values))

@@ -121,6 +121,7 @@ class TurbulenceScales(NamedTuple):
 
 def _interpolate(x: float, xs: tuple[float, ...], ys: tuple[float, ...]) -> float:
     """Linear interpolation, held constant beyond the ends (scalar, no numpy overhead)."""
+    x0: float; x1: float; y0: float; y1: float  # noqa: E702  C doubles where compiled
     if x <= xs[0]:
         return ys[0]
     if x >= xs[-1]:
@@ -130,7 +131,7 @@ def _interpolate(x: float, xs: tuple[float, ...], ys: tuple[float, ...]) -> floa
     return y0 + (y1 - y0) * (x - x0) / (x1 - x0)
 
 
-def _low_altitude_scales(h_ft: float, intensity: int) -> TurbulenceScales:
+def _low_altitude_scales(h_ft: float, intensity: int) -> tuple:
     """MIL-HDBK-1797 low altitude: sigma_w = 0.1 W20, sigma_u = sigma_v = sigma_w / d^0.4,
     L_u = 2 L_v = h / d^1.2, 2 L_w = h, d = 0.177 + 0.000823 h (h in ft, clipped at 10 ft)."""
     h = max(h_ft, MIN_SCALE_ALTITUDE_FT)
@@ -138,15 +139,15 @@ def _low_altitude_scales(h_ft: float, intensity: int) -> TurbulenceScales:
     sigma_w = 0.1 * W20_KNOTS[intensity] * KNOT
     sigma_uv = sigma_w / d**0.4
     length_u = h / d**1.2 * FT
-    return TurbulenceScales(sigma_uv, sigma_uv, sigma_w, length_u, 0.5 * length_u, 0.5 * h * FT)
+    return (sigma_uv, sigma_uv, sigma_w, length_u, 0.5 * length_u, 0.5 * h * FT)
 
 
-def _medium_high_scales(h_ft: float, intensity: int) -> TurbulenceScales:
+def _medium_high_scales(h_ft: float, intensity: int) -> tuple:
     """MIL-HDBK-1797 medium/high altitude: sigma_u = sigma_v = sigma_w from the exceedance table,
     L_u = 2 L_v = 2 L_w = 1750 ft."""
     sigma = _interpolate(h_ft, TABLE_ALTITUDES_FT, TABLE_SIGMA_FT_S[intensity]) * FT
     length_u = MEDIUM_LENGTH_U_FT * FT
-    return TurbulenceScales(sigma, sigma, sigma, length_u, 0.5 * length_u, 0.5 * length_u)
+    return (sigma, sigma, sigma, length_u, 0.5 * length_u, 0.5 * length_u)
 
 
 def turbulence_scales(altitude: float, intensity: int) -> TurbulenceScales:
@@ -155,6 +156,11 @@ def turbulence_scales(altitude: float, intensity: int) -> TurbulenceScales:
     Below 1000 ft the low-altitude model, above 2000 ft the medium/high one, between them each
     quantity linearly interpolated between its values at 1000 ft and at 2000 ft.
     """
+    return TurbulenceScales(*_scale_values(altitude, intensity))
+
+
+def _scale_values(altitude: float, intensity: int) -> tuple:
+    """The TurbulenceScales values as a plain tuple (the step's path)."""
     h_ft = altitude / FT
     if h_ft <= LOW_ALTITUDE_FT:
         return _low_altitude_scales(h_ft, intensity)
@@ -163,7 +169,7 @@ def turbulence_scales(altitude: float, intensity: int) -> TurbulenceScales:
     low = _low_altitude_scales(LOW_ALTITUDE_FT, intensity)
     high = _medium_high_scales(MEDIUM_ALTITUDE_FT, intensity)
     weight = (h_ft - LOW_ALTITUDE_FT) / (MEDIUM_ALTITUDE_FT - LOW_ALTITUDE_FT)
-    return TurbulenceScales(*(a + weight * (b - a) for a, b in zip(low, high)))
+    return tuple([a + weight * (b - a) for a, b in zip(low, high)])
 
 
 # -- parameters --------------------------------------------------------------------------------------------
@@ -250,28 +256,32 @@ class DrydenFilters(NamedTuple):
 
 
 def dryden_filters(scales: TurbulenceScales, airspeed: float, wingspan: float) -> DrydenFilters:
-    """Filter time constants and gains (eqs 46-48 and the 1797 H_p, H_q, H_r), V floored at 1 m/s.
+    """Filter time constants and gains (eqs 46-48 and the 1797 H_p, H_q, H_r), V floored at 1 m/s."""
+    return DrydenFilters(*_filter_constants(*scales, airspeed, wingspan))
+
+
+def _filter_constants(sigma_u: float, sigma_v: float, sigma_w: float, length_u: float,
+                      length_v: float, length_w: float, airspeed: float, wingspan: float) -> tuple:
+    """The DrydenFilters values as a plain tuple (the step's path: no named tuple to build).
 
     Recomputed every step the airspeed or altitude changes: the `float` declarations make the
-    locals C doubles where the module is compiled (fmus/kernels.py)."""
-    sigma_u: float; sigma_v: float; sigma_w: float; length_u: float; length_v: float  # noqa: E702
-    length_w: float  # noqa: E702
-    sigma_u, sigma_v, sigma_w, length_u, length_v, length_w = scales
-    v: float = max(airspeed, MIN_FILTER_AIRSPEED)
+    arguments and locals C doubles where the module is compiled (fmus/kernels.py)."""
+    floor: float = MIN_FILTER_AIRSPEED
+    v: float = floor if floor > airspeed else airspeed  # max(airspeed, floor), NaN kept as max does
     b: float = wingspan
     pi: float = math.pi
-    return DrydenFilters(
-        t_u=length_u / v,
-        t_v=2.0 * length_v / v,
-        t_w=2.0 * length_w / v,
-        t_p=4.0 * b / (pi * v),
-        t_r=3.0 * b / (pi * v),
-        c_u=sigma_u * math.sqrt(2.0 * length_u / (pi * v)),
-        c_v=sigma_v * math.sqrt(2.0 * length_v / (pi * v)),
-        c_w=sigma_w * math.sqrt(2.0 * length_w / (pi * v)),
-        # math.pow, not **: between C doubles Cython's ** may round the last bit differently.
-        c_p=(sigma_w * math.sqrt(0.8 / v) * math.pow(pi / (4.0 * b), 1.0 / 6.0)
-             / math.pow(2.0 * length_w, 1.0 / 3.0)),
+    return (
+        length_u / v,  # t_u
+        2.0 * length_v / v,  # t_v
+        2.0 * length_w / v,  # t_w
+        4.0 * b / (pi * v),  # t_p
+        3.0 * b / (pi * v),  # t_r
+        sigma_u * math.sqrt(2.0 * length_u / (pi * v)),  # c_u
+        sigma_v * math.sqrt(2.0 * length_v / (pi * v)),  # c_v
+        sigma_w * math.sqrt(2.0 * length_w / (pi * v)),  # c_w
+        # c_p. math.pow, not **: between C doubles Cython's ** may round the last bit differently.
+        (sigma_w * math.sqrt(0.8 / v) * math.pow(pi / (4.0 * b), 1.0 / 6.0)
+         / math.pow(2.0 * length_w, 1.0 / 3.0)),
     )
 
 
@@ -301,23 +311,28 @@ def _lag(time_constant: float, h: float) -> tuple[float, float]:
 
 
 def _coefficients(f: DrydenFilters, h: float) -> _Coefficients:
-    c_u: float; c_v: float; c_w: float; c_p: float; k_u: float; k_v: float; k_w: float  # noqa: E702
-    k_p: float; noise: float  # noqa: E702  C doubles where compiled, as in dryden_filters
-    c_u, c_v, c_w, c_p = f.c_u, f.c_v, f.c_w, f.c_p
+    return _Coefficients(*_tustin(*f, h))
+
+
+def _tustin(t_u: float, t_v: float, t_w: float, t_p: float, t_r: float, c_u: float, c_v: float,
+            c_w: float, c_p: float, h: float) -> tuple:
+    """The _Coefficients values as a plain tuple from the DrydenFilters values and the step h (s);
+    C doubles where compiled, as in _filter_constants."""
+    k_u: float; k_v: float; k_w: float; k_p: float; k_r: float; noise: float  # noqa: E702
     noise = math.sqrt(math.pi / h)
-    a_u, k_u = _lag(f.t_u, h)
-    a_v, k_v = _lag(f.t_v, h)
-    a_w, k_w = _lag(f.t_w, h)
-    a_p, k_p = _lag(f.t_p, h)
-    a_r, k_r = _lag(f.t_r, h)
-    return _Coefficients(a_u, k_u * c_u * noise, a_v, k_v, k_v * c_v * noise,
-                         a_w, k_w, k_w * c_w * noise, a_p, k_p, k_p * c_p * noise, a_r, k_r)
+    a_u, k_u = _lag(t_u, h)
+    a_v, k_v = _lag(t_v, h)
+    a_w, k_w = _lag(t_w, h)
+    a_p, k_p = _lag(t_p, h)
+    a_r, k_r = _lag(t_r, h)
+    return (a_u, k_u * c_u * noise, a_v, k_v, k_v * c_v * noise,
+            a_w, k_w, k_w * c_w * noise, a_p, k_p, k_p * c_p * noise, a_r, k_r)
 
 
-def _advance(x, n_old, n_new, c: _Coefficients) -> tuple:
+def _advance(x, n_old, n_new, c) -> tuple:
     """One trapezoidal step of the eight lags; x = STATE_NAMES values, n_old / n_new = the unit
     normal samples n of the four noises (NOISE_NAMES; eta = sqrt(pi/h) n) at the start and the end
-    of the step. Stages in cascade use their input's old and new values: the trapezoidal rule on
+    of the step, c = the _Coefficients values (the named tuple or a plain tuple). Stages in cascade use their input's old and new values: the trapezoidal rule on
     the lower-triangular system, solved by forward substitution.
 
     The `float` declarations make every local a C double where the module is compiled
@@ -365,12 +380,13 @@ class DrydenTurbulence:
         self._q_scale = math.pi / (4.0 * self._b)  # 1 / (V T_q)
         self._r_scale = math.pi / (3.0 * self._b)  # 1 / (V T_r)
         self._explicit = params.explicit_scales if params.use_explicit_turbulence else None
+        self._intensity = params.turbulence_intensity
         self._generator = np.random.Generator(np.random.PCG64(params.seed))
         self._block_array = np.empty((0, 4))  # current block of unit normal rows
-        self._block: list[list[float]] | None = None  # the same rows as Python lists, made on demand
+        self._block = None  # the same rows as Python lists (list[list[float]]), made on demand
         self._next_row = 0
-        self._key = None
-        self._coeffs: _Coefficients | None = None
+        self._key = None  # (altitude, airspeed, step size) of _step_coefficients
+        self._step_coefficients = ()  # the _Coefficients values there
         self._x = (0.0,) * 8
         self._n = (0.0,) * 4
         self.outputs = (0.0,) * 6
@@ -443,14 +459,16 @@ class DrydenTurbulence:
 
     def step(self, altitude: float, airspeed: float, step_size: float) -> None:
         """Advance by step_size seconds with altitude (m) and airspeed (m/s) held over the step."""
-        c = self.coefficients(altitude, airspeed, step_size)
+        key = (altitude, airspeed, step_size)
+        if key != self._key:  # in a coupled run, every step: the filters follow V and altitude
+            self._retune(key)
         if self._next_row == len(self._block_array):
             self._draw_block()
         if self._block is None:  # rows as Python floats: indexing them is cheaper than numpy's
             self._block = self._block_array.tolist()
         n_new = self._block[self._next_row]
         self._next_row += 1
-        self._x = _advance(self._x, self._n, n_new, c)
+        self._x = _advance(self._x, self._n, n_new, self._step_coefficients)
         self._n = n_new
         self.outputs = self.output_values(self._x)
 
@@ -467,13 +485,22 @@ class DrydenTurbulence:
         return (x_u, v, w, x_p, -self._q_scale * (w - x_q), self._r_scale * (v - x_r))
 
     def coefficients(self, altitude: float, airspeed: float, step_size: float) -> _Coefficients:
-        """The Tustin coefficients step() uses at these inputs (computed when they change)."""
+        """The Tustin coefficients step() uses at these inputs."""
         key = (altitude, airspeed, step_size)
         if key != self._key:
+            self._retune(key)
+        return _Coefficients(*self._step_coefficients)
+
+    def _retune(self, key: tuple[float, float, float]) -> None:
+        """The filters at (altitude, airspeed, step size) = key, as the plain tuple step() uses."""
+        altitude, airspeed, step_size = key
+        if not 0.0 < step_size < math.inf:  # one comparison; the check gives the message
             self._check_step(step_size)
-            self._coeffs = _coefficients(self.filters(altitude, airspeed), step_size)
-            self._key = key
-        return self._coeffs
+        scales = self._explicit if self._explicit is not None else _scale_values(
+            altitude, self._intensity)
+        filters = _filter_constants(*scales, airspeed, self._b)
+        self._step_coefficients = _tustin(*filters, step_size)
+        self._key = key
 
     @property
     def filter_state(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
