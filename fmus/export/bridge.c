@@ -23,7 +23,10 @@
  *   no reference the bridge does not own is released.
  * - fmi2GetReal/fmi2SetReal read and write the slave's attributes directly when it publishes
  *   which attribute each Real value reference is (`_real_names`, fmus/common/fmi_frame.py): the
- *   same getattr/setattr its get_real/set_real would do, without a Python call per FMI call.
+ *   slave's variables are plain instance attributes, so a read or write is one look-up in its
+ *   instance dictionary (as its get_real does), without a Python call per FMI call; a name not
+ *   in that dictionary falls back to getattr/setattr.
+ * - fmi2DoStep calls do_step with the method name interned once and the arguments on the stack.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -59,6 +62,7 @@ typedef struct {
     PyObject* strings;  /* the bytes behind the last fmi2GetString answer */
     PyObject** real_names;  /* value reference -> attribute name (new references), or NULL */
     size_t n_real_names;
+    PyObject* slave_dict;  /* the slave's instance dictionary (new reference), with real_names */
     double last_successful_time;
     int wants_to_terminate;
 } Instance;
@@ -93,6 +97,10 @@ static void flush_log(Instance* inst)
 {
     if (inst->log_queue == NULL || !PyList_Check(inst->log_queue)) return;
     Py_ssize_t n = PyList_Size(inst->log_queue);
+    if (n <= 0) {  /* nothing logged (every step of a healthy run) */
+        PyErr_Clear();
+        return;
+    }
     for (Py_ssize_t i = 0; i < n; i++) {
         PyObject* item = PyList_GetItem(inst->log_queue, i);
         PyObject* status = PyObject_GetAttrString(item, "status");
@@ -201,6 +209,7 @@ static int start_python(const char* executable, char* error, size_t error_size)
 static void clear_real_names(Instance* inst)
 {
     for (size_t i = 0; i < inst->n_real_names; i++) Py_XDECREF(inst->real_names[i]);
+    Py_CLEAR(inst->slave_dict);
     free(inst->real_names);
     inst->real_names = NULL;
     inst->n_real_names = 0;
@@ -228,6 +237,13 @@ static void take_real_names(Instance* inst)
             return;
         }
         if ((size_t)vr + 1 > size) size = (size_t)vr + 1;
+    }
+    inst->slave_dict = PyObject_GenericGetDict(inst->slave, NULL);
+    if (inst->slave_dict == NULL || !PyDict_Check(inst->slave_dict)) {
+        Py_CLEAR(inst->slave_dict);
+        Py_DECREF(names);
+        PyErr_Clear();
+        return;
     }
     inst->real_names = calloc(size ? size : 1, sizeof(PyObject*));
     if (inst->real_names != NULL) {
@@ -525,7 +541,15 @@ static fmi2Status do_step(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean n
 {
     (void)no_prior_state;
     BEGIN
-    PyObject* result = PyObject_CallMethod(inst->slave, "do_step", "(dd)", t, h);
+    static PyObject* name = NULL;  /* "do_step", interned once (immortal enough: never released) */
+    if (name == NULL) name = PyUnicode_InternFromString("do_step");
+    PyObject* time = PyFloat_FromDouble(t);
+    PyObject* step = PyFloat_FromDouble(h);
+    PyObject* args[3] = {inst->slave, time, step};
+    PyObject* result = (name && time && step)
+        ? PyObject_VectorcallMethod(name, args, 3, NULL) : NULL;
+    Py_XDECREF(time);
+    Py_XDECREF(step);
     if (result == NULL) {
         status = fail(inst, "fmi2DoStep", "");
     } else if (PyObject_IsTrue(result) == 1) {
@@ -590,7 +614,13 @@ static fmi2Status get_real(fmi2Component c, const fmi2ValueReference vr[], size_
     PyGILState_STATE gil = PyGILState_Ensure();
     fmi2Status status = fmi2OK;
     for (size_t i = 0; i < n && status == fmi2OK; i++) {
-        PyObject* value = PyObject_GetAttr(inst->slave, real_name(inst, vr[i]));
+        PyObject* name = real_name(inst, vr[i]);
+        PyObject* value = PyDict_GetItemWithError(inst->slave_dict, name);  /* borrowed */
+        if (value != NULL) {
+            Py_INCREF(value);
+        } else if (!PyErr_Occurred()) {
+            value = PyObject_GetAttr(inst->slave, name);  /* not an instance attribute */
+        }
         v[i] = value ? PyFloat_AsDouble(value) : 0.0;  /* float(value), as get_real does */
         Py_XDECREF(value);
         if (value == NULL || PyErr_Occurred()) status = fail(inst, "fmi2GetReal", "");
@@ -658,8 +688,11 @@ static fmi2Status set_real(fmi2Component c, const fmi2ValueReference vr[], size_
     PyGILState_STATE gil = PyGILState_Ensure();
     fmi2Status status = fmi2OK;
     for (size_t i = 0; i < n && status == fmi2OK; i++) {
+        PyObject* name = real_name(inst, vr[i]);
         PyObject* value = PyFloat_FromDouble(v[i]);
-        if (value == NULL || PyObject_SetAttr(inst->slave, real_name(inst, vr[i]), value) != 0)
+        int known = value ? PyDict_Contains(inst->slave_dict, name) : -1;  /* an instance attribute */
+        if (value == NULL || known < 0
+            || (known ? PyDict_SetItem(inst->slave_dict, name, value) : PyObject_SetAttr(inst->slave, name, value)) != 0)
             status = fail(inst, "fmi2SetReal", "");
         Py_XDECREF(value);
     }
