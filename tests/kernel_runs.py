@@ -7,7 +7,7 @@ chosen at import), and compares the outputs bit for bit. The inputs reach every 
 kernels have: turbulence, wind and all six controls on the airframe (the document's data set and
 NASA's); altitude and airspeed changes and several noise blocks in the environment; sample-and-hold
 and noise blocks crossed every few steps in the IMU; rate limits, position stops and both delay
-models in the actuators.
+models in the actuators; the facades' output publishing.
 """
 from __future__ import annotations
 
@@ -85,10 +85,21 @@ def actuators() -> list[float]:
     return values
 
 
+def exchange() -> list[float]:
+    from f16sim.fmus.common.exchange import publish
+
+    names = tuple(f"output_{i}" for i in range(47))
+    namespace = {"parameter": 2.5, **{name: 0.0 for name in names[::2]}}  # half of them new keys
+    for k in range(3):
+        publish(namespace, names, tuple(math.sin(i + k) for i in range(47)))
+    return [namespace[name] for name in names] + [namespace["parameter"], float(len(namespace))]
+
+
 def main() -> None:
     from f16sim.fmus import kernels
 
-    runs = {"airframe": airframe, "environment": environment, "sensors": sensors, "actuators": actuators}
+    runs = {"airframe": airframe, "environment": environment, "sensors": sensors, "actuators": actuators,
+            "exchange": exchange}
     report = {name: [float(v).hex() for v in run()] for name, run in runs.items()}
     report["kernels"] = kernels.in_process().kind
     names = {f"f16sim.fmus.{r[:-3].replace('/', '.')}" for rs in kernels.KERNEL_MODULES.values() for r in rs}

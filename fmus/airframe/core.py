@@ -206,6 +206,8 @@ class AirframeModel:
         self._constants = self._unpacked_constants()
         self.state: list[float] = initial.state()
         self.time = 0.0
+        self._nozzle = None  # (nozzle_yaw, nozzle_pitch) of _thrust_per_newton
+        self._thrust_per_newton: tuple[float, ...] = ()
         self.set_inputs(inputs)
 
     def _unpacked_constants(self) -> tuple:
@@ -245,9 +247,13 @@ class AirframeModel:
         self.inputs = values
         da, de, dr, dy, dz, thrust = values[:6]
         # Constant over the step, computed once: the thrust force and moment per newton of T_E
-        # (eqs 74-79: direction, nozzle loss, lever arm), the disturbances, the atmosphere.
-        self._held = (da, de, dr, thrust, values[_THROTTLE], *thrust_loads(self.aircraft, 1.0, dy, dz),
-                      *values[6:17])
+        # (eqs 74-79: direction, nozzle loss, lever arm; again only when the nozzle moved), the
+        # disturbances, the atmosphere.
+        nozzle = (dy, dz)
+        if nozzle != self._nozzle:
+            self._thrust_per_newton = thrust_loads(self.aircraft, 1.0, dy, dz)
+            self._nozzle = nozzle
+        self._held = (da, de, dr, thrust, values[_THROTTLE]) + self._thrust_per_newton + values[6:17]
 
     # -- dynamics -------------------------------------------------------------------------------------
     def derivative(self, x: Sequence[float]) -> list[float]:
@@ -382,7 +388,7 @@ class AirframeModel:
         u: float; v: float; w: float; z_d: float; rho: float; speed_of_sound: float  # noqa: E702
         m: float; g: float  # noqa: E702
         (c11, c12, c13, c21, c22, c23, c31, c32, c33, speed, alpha, beta, ca, sa, cb, sb,
-         fx, fy, fz, la, ma, na, tx, ty, tz, mtx, mty, mtz) = self._evaluate(x, for_outputs=True)
+         fx, fy, fz, la, ma, na, tx, ty, tz, mtx, mty, mtz) = self._evaluate(x, True)  # for_outputs
         u, v, w, p, q, r, q0, q1, q2, q3, x_n, y_e, z_d = x
         rho, speed_of_sound = self.inputs[_DENSITY], self.inputs[_SPEED_OF_SOUND]
         # Lift, drag, side force: the aerodynamic force in wind axes, C_bw^T F_aero = [-D, Y, -L].

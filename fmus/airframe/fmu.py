@@ -19,6 +19,7 @@ from operator import attrgetter
 
 from pythonfmu.enums import Fmi2Status
 
+from ..common.exchange import publish
 from ..common.fmi_frame import SuiteSlave
 from ..common.parameters import declarations
 from .aircraft_data import AircraftData
@@ -167,9 +168,7 @@ class Airframe(SuiteSlave):
         self._publish(current_time + step_size)
 
     def _publish(self, time: float) -> None:
-        # The outputs are plain instance attributes (SuiteSlave.get_real reads them by name):
-        # one dict update sets all 47 Reals, cheaper than a setattr call for each.
-        vars(self).update(zip(OUTPUT_NAMES, self._model.output_values()))
+        publish(vars(self), OUTPUT_NAMES, self._model.output_values())
         self.below_ground = self._model.below_ground
         if self.below_ground and not self._reported_below_ground:
             self._reported_below_ground = True

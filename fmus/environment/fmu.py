@@ -6,6 +6,7 @@ parameters of core.EnvironmentParameters and turbulence.TurbulenceParameters, un
 """
 from __future__ import annotations
 
+from ..common.exchange import publish
 from ..common.fmi_frame import COMMUNICATION_STEP, SuiteSlave
 from ..common.parameters import declarations
 from .atmosphere import MAX_ALTITUDE, MIN_ALTITUDE
@@ -74,5 +75,4 @@ class Environment(SuiteSlave):
         self._publish()
 
     def _publish(self) -> None:
-        # The FMI variables are plain instance attributes: one dict update sets all 15 outputs.
-        vars(self).update(zip(OUTPUT_NAMES, self._model.output_values))
+        publish(vars(self), OUTPUT_NAMES, self._model.output_values)
