@@ -357,13 +357,11 @@ class AirframeModel:
         sixth: float = dt / 6.0
         a: float; b1: float; b2: float; b3: float; b4: float  # noqa: E702, F842 (C doubles for the loop below when compiled)
         new = [a + sixth * (b1 + 2.0 * (b2 + b3) + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
-        norm: float
+        q0: float; q1: float; q2: float; q3: float; norm: float  # noqa: E702
         # Renormalise the quaternion: RK4 keeps |q| = 1 only to its truncation error.
-        norm = sqrt(new[6] * new[6] + new[7] * new[7] + new[8] * new[8] + new[9] * new[9])
-        new[6] /= norm
-        new[7] /= norm
-        new[8] /= norm
-        new[9] /= norm
+        q0, q1, q2, q3 = new[6:10]
+        norm = sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
+        new[6:10] = q0 / norm, q1 / norm, q2 / norm, q3 / norm
         self.state = new
 
     # -- outputs --------------------------------------------------------------------------------------
