@@ -7,6 +7,7 @@ once there, under their names; parameters.py lists them.
 """
 from __future__ import annotations
 
+from ..common.exchange import publish
 from ..common.fmi_frame import COMMUNICATION_STEP, SuiteSlave
 from .atmosphere import MAX_ALTITUDE, MIN_ALTITUDE
 from .core import OUTPUT_NAMES, EnvironmentModel, EnvironmentParameters
@@ -71,4 +72,4 @@ class Environment(SuiteSlave):
         self._publish()
 
     def _publish(self) -> None:
-        self.__dict__.update(self._model.outputs)  # the FMI variables are plain instance attributes
+        publish(vars(self), OUTPUT_NAMES, self._model.output_values)
