@@ -59,6 +59,7 @@ class SuiteSlave(Fmi2Slave):
         # facade's bookkeeping, `_failure`) is the FMU state; these names are the frame's own.
         self._frame_attributes = frozenset(vars(self)) - {"_failure"} | {"_frame_attributes"}
         _finalize_pythonfmu_first(self.resources, type(self).__name__)
+        _import_from_this_extraction(self.resources)
 
     # -- declaring variables -------------------------------------------------------------------
     def declare_parameter(self, name: str, start, unit: str, description: str,
@@ -244,6 +245,29 @@ class SuiteSlave(Fmi2Slave):
         """Current values of the named variables (facade-side bulk read)."""
         values = self.__dict__
         return [values[n] for n in names]
+
+
+def _import_from_this_extraction(resources: str | None) -> None:
+    """Point this FMU's package, and each of its subpackages already imported, at the resources
+    folder of the instance being created.
+
+    The host's one interpreter imports an FMU's modules once; the package then remembers the
+    folder of the first instance, which the host deletes when it frees that instance (fmpy does).
+    A module first imported later (a step's lazy import, by a second instance) would be looked
+    for in that deleted folder: ModuleNotFoundError. The digest in the package name means any
+    instance's folder holds the same code. Namespace subpackages follow their parent's path.
+    In process (the installed f16sim package) there is nothing to do.
+    """
+    root = __name__.partition(".")[0]
+    if resources is None or root == "f16sim":
+        return
+    base = os.path.join(resources, root)
+    for name, module in list(sys.modules.items()):
+        path = getattr(module, "__path__", None)
+        if (name == root or name.startswith(root + ".")) and isinstance(path, list):
+            folder = os.path.join(base, *name.split(".")[1:])
+            if folder not in path:
+                path.insert(0, folder)
 
 
 def _finalize_pythonfmu_first(resources: str | None, model_identifier: str) -> None:
