@@ -9,13 +9,21 @@ imports the one facade asked for.
 Adding an FMU `Gimbal` to the suite:
 
 1. Create the folder fmus/gimbal/ with
-   - core.py: the physics, plain Python with explicit state and no FMI (unit-testable);
+   - core.py: the physics, plain Python with explicit state and no FMI (unit-testable), each
+     parameter declared once as a dataclass field (fmus/common/parameters.py: unit, description,
+     bounds, default);
+   - parameters.py: PARAMETERS (the FMU's parameters from those declarations) and
+     `gimbal_from_parameters(values)`, the validated models the parameter values describe;
    - fmu.py: the pythonfmu facade, a class named exactly `Gimbal` (the model name) that declares
-     every variable with a unit and a description (SI, radians) and calls the core; no physics;
+     its parameters with `self.declare_parameters(PARAMETERS)`, every other variable with a unit
+     and a description (SI, radians), builds its models with `gimbal_from_parameters` and calls
+     the core; no physics;
    - README.md: the model's equations, parameters, and deviations from the source document.
    The folder and fmus/common are all the FMU ships; it must not import another FMU's folder.
-2. Add `"Gimbal": "gimbal"` to FMU_FOLDERS below. `f16sim build-fmus Gimbal` then builds it, the
-   master runs it in both modes, and scenarios may name it in a component table.
+2. Add `"Gimbal": "gimbal"` to FMU_FOLDERS and `"Gimbal": "gimbal_from_parameters"` to
+   MODELS_FROM_PARAMETERS below. `f16sim build-fmus Gimbal` then builds it, the master runs it in
+   both modes, scenarios may name it in a component table and are checked against its parameters
+   before a run.
 3. Wire it into a system: add it to a SystemDescription's components and connections
    (orchestrator/cosim/system.py, e.g. as `with_controller` plugs in a controller), with any
    parameter bindings it needs.
@@ -39,6 +47,17 @@ FMU_FOLDERS: dict[str, str] = {
 }
 
 
+# Per FMU, the function of <folder>/parameters.py that turns parameter values (by FMU name; the
+# missing ones take their defaults) into the validated models the facade builds at initialisation.
+MODELS_FROM_PARAMETERS: dict[str, str] = {
+    "Actuators": "actuators_from_parameters",
+    "Environment": "environment_from_parameters",
+    "Airframe": "airframe_from_parameters",
+    "Sensors": "imu_from_parameters",
+    "Controller": "gains_from_parameters",
+}
+
+
 class UnknownFmuError(KeyError):
     """A model name that is not an FMU of the suite; the message lists the known ones."""
 
@@ -54,3 +73,13 @@ def facade_class(model: str) -> type:
     except (KeyError, TypeError):
         raise UnknownFmuError(f"{model!r}: not an FMU of this suite ({', '.join(FMU_FOLDERS)})") from None
     return getattr(importlib.import_module(f"{__package__}.{folder}.fmu"), model)
+
+
+def models_from_parameters(model: str, values: dict) -> object:
+    """The models the suite FMU `model` builds from these parameter values, as its facade does at
+    initialisation (ParameterError, naming the parameter, for a value it would refuse): lets a
+    scenario be refused before any FMU is built or run."""
+    if model not in FMU_FOLDERS:
+        raise UnknownFmuError(f"{model!r}: not an FMU of this suite ({', '.join(FMU_FOLDERS)})")
+    module = importlib.import_module(f"{__package__}.{FMU_FOLDERS[model]}.parameters")
+    return getattr(module, MODELS_FROM_PARAMETERS[model])(values)

@@ -138,3 +138,32 @@ def test_turbulence_levels_by_word_are_the_environments_intensities():
 def test_bad_scenarios_are_refused_before_anything_runs(data, message):
     with pytest.raises(ScenarioError, match=message):
         scenario.from_dict(data)
+
+
+# A value each FMU's own checks refuse (fmus/<folder>/parameters.py, as the facade builds its
+# models at initialisation), and the part of the message that names it.
+REFUSED_BY_THE_FMU = [
+    ("Sensors", {"accel_wn": -5.0}, "accel_wn = -5"),
+    ("Sensors", {"use_explicit_scale_factor": True, "gyro_scale_factor_y": 0.0}, "gyro_scale_factor_y = 0"),
+    ("Actuators", {"elevator_position_min": 0.5, "elevator_position_max": 0.1}, "elevator_position_max = 0.1"),
+    ("Actuators", {"initial_position_from_command": False, "rudder_initial_position": 1.0},
+     "rudder_initial_position = 1"),
+    ("Environment", {"wind_speed": -3.0}, "wind_speed = -3"),
+    ("Airframe", {"cg_position": 2.0}, "cg_position = 2"),
+    ("Airframe", {"max_internal_step": 0.0}, "max_internal_step = 0"),
+]
+
+
+@pytest.mark.parametrize("component, values, message", REFUSED_BY_THE_FMU)
+def test_a_value_the_fmu_would_refuse_refuses_the_scenario_at_load(component, values, message):
+    """The scenario is refused when it is read, with the FMU's own words, and the FMU (its facade,
+    in process) refuses the same values with the same words: the check is the FMU's, not a copy."""
+    with pytest.raises(ScenarioError, match=message):
+        scenario.from_dict({"duration": 0.01, "parameters": {component: values}})
+    from f16sim.orchestrator.cosim.master import StepFailure, simulate
+
+    sc = scenario.from_dict({"duration": 0.01})
+    given = {name: dict(p) for name, p in sc.parameters.items()}
+    given[component].update(values)
+    with pytest.raises(StepFailure, match=message):
+        simulate(sc.system, None, duration=0.01, commands=sc.commands, parameters=given, mode="monolithic")

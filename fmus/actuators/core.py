@@ -75,6 +75,11 @@ class ChannelParameters:
         return (max(self.position_min, self.gain * self.position_min),
                 min(self.position_max, self.gain * self.position_max))
 
+    def check_rest_position(self, position: float) -> None:
+        """Raise ParameterError naming <channel>_initial_position unless the channel can rest there."""
+        low, high = self.rest_position_limits
+        check_range(ParameterError, f"{self.name}_initial_position", position, low, high, self.unit)
+
     def validate(self) -> "ChannelParameters":
         """Raise ParameterError naming the first non-physical parameter; return self if all are fine."""
         n = self.name
@@ -168,10 +173,8 @@ class ActuatorChannel:
 
     def reset_to_position(self, position: float) -> None:
         """Put the channel at rest at `position`; the command history is taken as position / gain."""
-        p = self.params
-        low, high = p.rest_position_limits
-        check_range(ParameterError, f"{p.name}_initial_position", position, low, high, p.unit)
-        self.reset_to_command(position / p.gain)
+        self.params.check_rest_position(position)
+        self.reset_to_command(position / self.params.gain)
 
     # -- dynamics ------------------------------------------------------------------------------------
     def step(self, command: float, h: float) -> None:

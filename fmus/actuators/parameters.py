@@ -83,9 +83,14 @@ def actuator_channels_from_parameters(values: Mapping[str, object]) -> tuple[Cha
 
 
 def actuators_from_parameters(values: Mapping[str, object]) -> ActuatorSetup:
-    """The channels, delay model and initial positions of these parameter values."""
+    """The channels, delay model and initial positions of these parameter values, validated: an
+    initial position the channel cannot rest at raises ParameterError naming it (unless the
+    channels start from the command)."""
     p = _complete(values)
-    return ActuatorSetup(actuator_channels_from_parameters(p),
-                         TRANSPORT if p["transport_delay"] else PADE,
-                         p["initial_position_from_command"],
-                         tuple(p[f"{row.name}_initial_position"] for row in TABLE_1))
+    channels = actuator_channels_from_parameters(p)
+    positions = tuple(p[f"{row.name}_initial_position"] for row in TABLE_1)
+    if not p["initial_position_from_command"]:
+        for channel, position in zip(channels, positions):
+            channel.check_rest_position(position)
+    return ActuatorSetup(channels, TRANSPORT if p["transport_delay"] else PADE,
+                         p["initial_position_from_command"], positions)

@@ -15,7 +15,8 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 from typing import Mapping
 
-from ..common.parameters import FmuParameter, fmu_parameters, with_defaults
+from ..common.errors import ParameterError
+from ..common.parameters import FmuParameter, check_declared, fmu_parameters, with_defaults
 from .aircraft import Aircraft
 from .aircraft_data import F16_DOCUMENT, FIELD_NAMES, AircraftData
 from .core import AirframeSettings, InitialCondition
@@ -65,11 +66,14 @@ def aircraft_from_parameters(values: Mapping[str, object]) -> Aircraft:
 
 
 def airframe_from_parameters(values: Mapping[str, object]) -> AirframeSetup:
-    """The aircraft, initial condition, gravity and largest RK4 step of these parameter values."""
+    """The aircraft, initial condition, gravity and largest RK4 step of these parameter values,
+    validated: a value out of range raises ParameterError naming the parameter."""
     p = _complete(values)
+    settings = AirframeSettings(p["gravity"], p["max_internal_step"])
+    check_declared(ParameterError, settings)
     return AirframeSetup(aircraft_from_parameters(p),
-                         InitialCondition(**{f: p[f"initial_{f}"] for f in INITIAL_FIELDS}),
-                         p["gravity"], p["max_internal_step"])
+                         InitialCondition(**{f: p[f"initial_{f}"] for f in INITIAL_FIELDS}).validate(),
+                         settings.gravity, settings.max_internal_step)
 
 
 def wing_span_from_parameters(values: Mapping[str, object]) -> float:

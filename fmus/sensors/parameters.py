@@ -13,7 +13,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Mapping
 
-from ..common.parameters import FmuParameter, declarations, fmu_parameters, with_defaults
+from ..common.errors import ParameterError
+from ..common.parameters import FmuParameter, check_declared, declarations, fmu_parameters, with_defaults
 from .core import (ACCELEROMETER, AXES, GYROSCOPE, AccelerometerFilter, ExplicitScaleFactors,
                    GyroscopeFilter, ImuSettings, SensorParameters, accelerometer, gyroscope)
 
@@ -45,13 +46,18 @@ class ImuSetup:
 
 
 def imu_from_parameters(values: Mapping[str, object]) -> ImuSetup:
-    """The IMU these parameter values describe; a value out of range raises ParameterError naming
-    the parameter (the seed, the sample period and explicit scale factors when the IMU is built)."""
+    """The IMU these parameter values describe, every value checked: one out of range raises
+    ParameterError naming the parameter (e.g. accel_wn = -5 is outside the allowed range)."""
     p = with_defaults("Sensors", values, PARAMETER_DEFAULTS)
+    check_declared(ParameterError, ImuSettings(**{f: p[f] for f in declarations(ImuSettings)}))
     chains = {}
     for s, (build, dynamics) in FAMILIES.items():
         fields = (*declarations(dynamics), *declarations(SensorParameters))
         chains[s] = build(**{f: p[f"{s}_{f}"] for f in fields})
-    explicit = (tuple(p[f"{s}_scale_factor_{a}"] for s in FAMILIES for a in AXES)
-                if p["use_explicit_scale_factor"] else None)
+    explicit = None
+    if p["use_explicit_scale_factor"]:
+        for s in FAMILIES:
+            check_declared(ParameterError, ExplicitScaleFactors(*(p[f"{s}_scale_factor_{a}"] for a in AXES)),
+                           prefix=f"{s}_scale_factor_")
+        explicit = tuple(p[f"{s}_scale_factor_{a}"] for s in FAMILIES for a in AXES)
     return ImuSetup(chains["accel"], chains["gyro"], p["seed"], explicit, p["output_sample_period"])

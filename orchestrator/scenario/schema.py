@@ -82,9 +82,11 @@ from importlib.resources import files
 from pathlib import Path
 
 from ...fmus.airframe.core import InitialCondition, document_scenario_commands
-from ...fmus.registry import FMU_FOLDERS, facade_class
+from ...fmus.common.errors import ModelError
+from ...fmus.registry import FMU_FOLDERS, facade_class, models_from_parameters
 from ..cosim.master import SCHEMES, RunResult, StopCondition, simulate
-from ..cosim.system import ACTUATOR_CHANNELS, COMMAND_CHANNELS, COMMAND_UNITS, SystemDescription, f16_system
+from ..cosim.system import (ACTUATOR_CHANNELS, COMMAND_CHANNELS, COMMAND_UNITS, BindingError, SystemDescription,
+                            bound_parameters, f16_system)
 from .campaign_spec import CampaignSpec, campaign_spec
 from .keys import (CONTROLLER_KEYS, GROUND_ALTITUDE, INITIAL_KEYS, KEYS, RECORDING_KEYS, STOP_KEYS,  # noqa: F401
                    TOP_KEYS, TRIM_KEYS, TURBULENCE_LEVELS)  # reference.py reads them from here
@@ -185,6 +187,7 @@ def from_dict(data: dict, base_dir: Path = Path("."), default_name: str = "scena
     parameters.set_table("Sensors", table("sensors", data.get("sensors", {})), "sensors")
     _parameter_tables(data, parameters)
     trim_commands = _trim(data.get("trim"), parameters) if trimmed else None
+    _check_models(system, parameters)
     commands = _commands(data, base_dir, parameters.values["Airframe"], trim_commands)
     decimation, signals = _recording(data, variables)
     stop_conditions, stop_on_nan = _stop(data)
@@ -317,6 +320,22 @@ def _refuse_bound(system: SystemDescription, component: str, name: str, where: s
         raise ScenarioError(f"{where}: {binding.target} is bound to {binding.description}, derived "
                             f"from the {binding.source} parameters (docs/master.md, \"Parameter "
                             f"bindings\"); set or disperse those instead")
+
+
+def _check_models(system: SystemDescription, parameters: _Parameters) -> None:
+    """Every FMU's models built from the values it will receive (the scenario's, the system's,
+    the bindings'), as its facade builds them at initialisation: a value the FMU would refuse, or
+    two that contradict each other (an initial position outside the position limits), refuses the
+    scenario now, before any FMU is built or run."""
+    try:
+        given = bound_parameters(system, parameters.values)
+    except BindingError as exc:
+        raise ScenarioError(str(exc)) from None
+    for name, model in system.components.items():
+        try:
+            models_from_parameters(model, given[name])
+        except ModelError as exc:
+            raise ScenarioError(f"parameters.{name}: {exc}") from None
 
 
 def _trim(condition_table, parameters: _Parameters) -> dict[str, float]:
