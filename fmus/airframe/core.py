@@ -1,12 +1,12 @@
 """Airframe physics: 6-DOF rigid body over a flat, non-rotating Earth, with aerodynamics and thrust.
 
-Frames (SPEC.md "Frames"): NED inertial, FRD body at the CG, wind axes along the air-relative
+Frames (README.md, "Frames and state"): NED inertial, FRD body at the CG, wind axes along the air-relative
 velocity. Quaternion q = [q0, q1, q2, q3] (scalar first), attitude of the body relative to NED;
 C_bn(q) is the NED-to-body direction cosine matrix (Stevens & Lewis form).
 
 Integrated state (13): body inertial velocity u, v, w (m/s); body rates p, q, r (rad/s);
-quaternion q0..q3 (-); NED position x_N, y_E, z_D (m). Equations (SPEC.md "Airframe: equations",
-which replace the document's eqs 1-17):
+quaternion q0..q3 (-); NED position x_N, y_E, z_D (m). Equations (README.md, "Equations",
+which replace the document's eqs 1-17: docs/deviations.md):
 
     [u_r, v_r, w_r] = [u, v, w] - (turbulence_body + C_bn wind_NED)       eqs 49-51
     V = |v_r|, alpha = atan2(w_r, u_r), beta = asin(v_r / V)              eqs 52-54
@@ -42,13 +42,10 @@ from dataclasses import dataclass, fields
 from typing import Sequence
 
 from ..common.errors import InputError, ParameterError, check_finite, check_range
+from ..common.earth import geopotential_altitude
 from ..common.parameters import check_declared, declared, parameter
 from .aircraft import Aircraft, document_aircraft
 from .aircraft_data import F16_DOCUMENT, STANDARD_GRAVITY, AircraftData
-
-# Earth radius of the geopotential altitude (US Standard Atmosphere 1976; SPEC.md "Atmosphere"):
-# the ISA formulas take H = r0 h / (r0 + h), the airframe's h = -z_D is geometric.
-EARTH_RADIUS = 6356766.0  # m
 
 # Internal integration step ceiling (document section 11: RK4 at 1 ms); larger steps are sub-stepped.
 MAX_INTERNAL_STEP = 1e-3
@@ -71,7 +68,7 @@ _THROTTLE = INPUT_NAMES.index("throttle")
 
 @dataclass(frozen=True)
 class InitialCondition:
-    """State at t = 0 (document section 11 defaults; SPEC.md "Aircraft data").
+    """State at t = 0 (document section 11 defaults; README.md, "The document's scenario").
 
     The body velocity is [u, v, w] = C_bw(alpha, beta) [V, 0, 0], i.e. V, alpha, beta are taken
     relative to the ground (they are the air-relative values in still air). The document's
@@ -427,7 +424,7 @@ class AirframeModel:
             speed, alpha, beta, gamma, mu, chi,
             p, q, r, phi, theta, psi, q0, q1, q2, q3, x_n, y_e, z_d, u, v, w,
             -z_d,  # altitude
-            EARTH_RADIUS * -z_d / (EARTH_RADIUS - z_d),  # geopotential altitude H = r0 h / (r0 + h)
+            geopotential_altitude(-z_d),  # the altitude the Environment's ISA takes
             # ground velocity NED: C_bn^T [u, v, w]
             c11 * u + c21 * v + c31 * w, c12 * u + c22 * v + c32 * w, c13 * u + c23 * v + c33 * w,
             f_x, f_y, f_z,
@@ -441,7 +438,7 @@ class AirframeModel:
 
 def document_scenario_commands(density: float, aircraft: AircraftData = F16_DOCUMENT,
                                initial: InitialCondition = InitialCondition()) -> dict[str, float]:
-    """Constant actuator positions of the document's scenario (section 11 set-up, SPEC.md).
+    """Constant actuator positions of the document's scenario (section 11 set-up, docs/deviations.md "The run").
 
     The document gives no commands; with all surfaces at zero its set-up has no pitch balance.
     The elevator holds the initial alpha in moment balance at q = 0,

@@ -38,6 +38,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+from ..common.earth import geopotential_altitude  # noqa: F401 (the altitude the ISA takes; its users import it here)
 from ..common.errors import InputError, check_range
 
 # Reference constants, document eqs 31-35.
@@ -59,9 +60,6 @@ LAYERS: tuple[tuple[float, float], ...] = (
 )
 MIN_ALTITUDE = -5000.0  # m, geopotential: lower end of the valid range
 MAX_ALTITUDE = 84852.0  # m, geopotential: top of the last layer
-# Earth radius of the geopotential altitude (US Standard Atmosphere 1976; SPEC.md "Atmosphere").
-# The Airframe FMU, which ships without this module, states the same value in fmus/airframe/core.py.
-EARTH_RADIUS = 6356766.0  # r0, m
 
 
 class AtmosphereState(NamedTuple):
@@ -94,12 +92,6 @@ def _layer_bases() -> tuple[tuple[float, float, float, float], ...]:
 
 
 LAYER_BASES = _layer_bases()
-
-
-def geopotential_altitude(geometric_altitude: float) -> float:
-    """H = r0 h / (r0 + h) (m): the geopotential altitude the ISA formulas take, of a geometric
-    altitude h (m; the airframe's h = -z_D). Below 20 km the two differ by at most 63 m."""
-    return EARTH_RADIUS * geometric_altitude / (EARTH_RADIUS + geometric_altitude)
 
 
 def check_altitude(altitude: float) -> float:
