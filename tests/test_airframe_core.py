@@ -54,7 +54,7 @@ def r3(a):
 
 
 def c_bw(alpha, beta):
-    """Wind-to-body matrix (SPEC.md "Frames")."""
+    """Wind-to-body matrix (fmus/airframe/README.md, "Frames and state")."""
     ca, sa, cb, sb = math.cos(alpha), math.sin(alpha), math.cos(beta), math.sin(beta)
     return np.array([[ca * cb, -ca * sb, -sa], [sb, cb, 0], [sa * cb, -sa * sb, ca]])
 
@@ -436,7 +436,7 @@ def test_document_scenario_commands_balance_the_initial_pitch_moment_and_drag():
 
 def test_document_setup_taken_literally_has_no_pitch_balance():
     """Surfaces at zero (Cm0 = 0): the nose-down moment Cm_alpha alpha0 pitches the aircraft over
-    and it reaches the ground from h = 10 m after about 1.7 s (SPEC.md), which is why the scenario
+    and it reaches the ground from h = 10 m after about 1.7 s (docs/deviations.md), which is why the scenario
     needs the default commands. Window 1.5-1.9 s around SPEC's "about 1.7 s"."""
     inp = inputs(density=RHO0)
     model = AirframeModel(inputs=inp)
@@ -447,7 +447,7 @@ def test_document_setup_taken_literally_has_no_pitch_balance():
 
 
 def test_document_scenario_flies_50_s_with_the_open_loop_oscillations():
-    """Section 11 set-up with the default commands (SPEC.md): 50 s at 1 ms, no NaN, always above
+    """Section 11 set-up with the default commands (docs/deviations.md): 50 s at 1 ms, no NaN, always above
     ground; open-loop oscillatory response: a damped short-period overshoot of alpha within the
     first second and a phugoid in which the pitch rate reverses (climb, then dive, then pull-up
     again) at least twice. The lateral motion is not excited (no turbulence here): it stays

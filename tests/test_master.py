@@ -90,7 +90,7 @@ def test_initialisation_closes_the_airframe_environment_loop(fmu_paths, mode):
 
 
 def test_ground_crossing_stops_the_run_and_keeps_what_was_recorded(fmu_paths, tmp_path):
-    """SPEC.md: with all surfaces at zero the document set-up reaches the ground after ~1.7 s
+    """docs/deviations.md: with all surfaces at zero the document set-up reaches the ground after ~1.7 s
     (in still air, as SPEC states it)."""
     sc = short("document-still-air", 5.0)
     sc.source = {}

@@ -98,7 +98,7 @@ def test_validating_a_scenario_loads_neither_fmpy_nor_the_campaign_engine():
 
 def test_document_scenario_holds_alpha_with_the_documented_elevator():
     sc = scenario.load("document-still-air")  # the document's set-up and base commands, still air
-    # SPEC.md: de0 = -(Cm0 + Cm_alpha alpha0) / Cm_de holds alpha0 = 0.05 rad in moment balance
+    # docs/deviations.md: de0 = -(Cm0 + Cm_alpha alpha0) / Cm_de holds alpha0 = 0.05 rad in moment balance
     from f16sim.fmus.airframe.aircraft_data import F16_DOCUMENT as ac
     assert sc.commands["elevator"](0.0) == pytest.approx(-(ac.Cm0 + ac.Cm_alpha * 0.05) / ac.Cm_de, rel=1e-12)
     assert sc.parameters["Airframe"]["initial_z_D"] == -10.0

@@ -4,7 +4,7 @@ A different aircraft is a different `AircraftData` instance, not a code change. 
 `F16_DOCUMENT`, is the source document's data set: section 11 (mass, inertia, geometry, engine
 offset, nozzle loss) and Table 2 (stability and control derivatives, section 7). Table 2 omits
 CL0, CD0, Cm0, CD_de and CY_da, which eqs 65-67 and 72 use; their defaults and reasons are given
-below (SPEC.md, "Aerodynamics").
+below (fmus/airframe/README.md, "Deviations from the source document").
 
 Units are SI; derivatives per rad (force and moment derivatives with respect to the
 non-dimensional rates p b/(2V), q c/(2V), r b/(2V) are dimensionless). Field names are the FMU
@@ -116,7 +116,8 @@ F16_DOCUMENT = AircraftData(
     engine_x=-0.5, engine_y=0.0, engine_z=0.0, nozzle_loss=1.0,
     # Table 2 gives no CL0; zero (symmetric section, no source for another value).
     CL0=0.0, CL_alpha=5.8, CL_q=8.0, CL_de=0.40,
-    # Table 2 gives no CD0: 0.02 is a typical fighter zero-lift drag (SPEC.md). No CD_de: zero.
+    # Table 2 gives no CD0: 0.02 is a typical fighter zero-lift drag (README.md, "Deviations from
+    # the source document"). No CD_de: zero.
     CD0=0.02, CD_alpha2=0.15, CD_de=0.0,
     # No CY_da in Table 2: zero.
     CY_beta=-0.75, CY_p=0.05, CY_r=0.30, CY_da=0.0, CY_dr=0.15,
