@@ -68,11 +68,17 @@ def test_list_scenarios_and_describe(capsys, tmp_path):
     assert "elevator_cmd" in text and "rad" in text and "N/s" in text
 
 
-def test_an_fmu_refusing_its_parameters_is_reported_without_a_traceback(tmp_path, capsys):
+def test_a_parameter_the_fmu_would_refuse_is_refused_before_anything_is_built(tmp_path, capsys):
+    """The Airframe's own check (its parameters path, run when the scenario is read) refuses the
+    scenario in one line: exit 2, no traceback, no FMU built, no run folder."""
     (tmp_path / "heavy.toml").write_text("duration = 1.0\n[parameters.Airframe]\nmass = -5.0\n")
     assert main(["run", str(tmp_path / "heavy.toml"), "--out", str(tmp_path / "run"),
-                 "--build-dir", str(tmp_path / "fmus")]) == 1
-    assert "Airframe: mass = -5 is outside the allowed range" in capsys.readouterr().err
+                 "--build-dir", str(tmp_path / "fmus")]) == 2
+    err = capsys.readouterr().err
+    assert "mass = -5 is outside the allowed range" in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "fmus").exists() or not any((tmp_path / "fmus").iterdir())
+    assert not (tmp_path / "run").exists()
 
 
 def test_the_console_command_flies_in_its_own_process_and_exits_zero(tmp_path):
