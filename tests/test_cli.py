@@ -91,3 +91,17 @@ def test_the_console_command_flies_in_its_own_process_and_exits_zero(tmp_path):
                        capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     assert p.stdout.startswith("completed; simulated 1.000 s") and (tmp_path / "run" / "timeseries.csv").exists()
+
+
+def test_an_fmu_refusing_its_parameters_at_initialisation_is_one_line_and_exit_1(tmp_path, capsys,
+                                                                                 monkeypatch):
+    """The FMU's own refusal, should a value pass the scenario's check (here the check is switched
+    off): the run stops at initialisation with the FMU's words, exit 1, no traceback."""
+    from f16sim.orchestrator.scenario import schema
+
+    monkeypatch.setattr(schema, "models_from_parameters", lambda model, values: None)
+    (tmp_path / "wobbly.toml").write_text("duration = 1.0\n[parameters.Sensors]\naccel_wn = -5.0\n")
+    assert main(["run", str(tmp_path / "wobbly.toml"), "--out", str(tmp_path / "run"), "--no-plots",
+                 "--mode", "monolithic"]) == 1
+    err = capsys.readouterr().err
+    assert "Sensors: accel_wn = -5 is outside the allowed range" in err and "Traceback" not in err
