@@ -41,14 +41,15 @@ def fly(sc, paths, mode, **kw):
 
 
 def profile(sc, paths, mode) -> dict[tuple[str, str], float]:
-    """Seconds spent per component and call (set_inputs, step, get_live), by wrapping the bound calls."""
+    """Seconds spent per component and call (advance: set inputs, step, read the live outputs; or
+    advance_recorded on a recorded step), by wrapping the bound calls."""
     totals: dict[tuple[str, str], float] = {}
     classes = (master.FmiComponent, master.InProcessComponent)
     originals = {cls: cls.bind for cls in classes}
 
     def timed_bind(self, *args):
         originals[type(self)](self, *args)
-        for attr in ("set_inputs", "step", "get_live"):
+        for attr in ("advance", "advance_recorded"):
             call, key = getattr(self, attr), (self.name, attr)
             totals[key] = 0.0
 
@@ -154,7 +155,7 @@ def main() -> None:
             per_step = profile(sc, paths, mode)
             print(f"\nwhere the time goes, {mode} (us per step):")
             for (component, call), seconds in sorted(per_step.items(), key=lambda kv: -kv[1]):
-                print(f"  {component:12} {call:10} {seconds * 1e6:7.1f}")
+                print(f"  {component:12} {call:16} {seconds * 1e6:7.1f}")
 
 
 if __name__ == "__main__":

@@ -153,6 +153,51 @@ def test_the_run_plan_puts_each_component_in_one_piece_on_the_bus_and_in_the_rec
     assert plan.signal_names == ("Commands.elevator", "Commands.rudder", "A.rudder", "A.elevator",
                                  "B.aileron")
     assert (a.record_first, b.record_first) == (2, 4)
+    # One read per step serves the bus and the record: each component's outputs on the bus are its
+    # live ones, then those only recorded; a record column is gathered from its bus position.
+    assert (a.outputs, b.outputs) == (a.live, b.live) and list(plan.record_sources) == [0, 1, 3, 2, 4]
+    record["B"] = ["aileron", "elevator"]  # B.elevator is read by no one: recorded only
+    plan = RunPlan.of(system, {}, {"rudder": abs, "elevator": abs}, record, [stop], n_steps=10,
+                      step=1e-3, start_time=0.0, decimation=1, stop_on_nan=True, jacobi=False,
+                      progress=None)
+    b = plan.wiring["B"]
+    assert b.outputs == ("aileron", "rudder_rate", "elevator") and b.live_first == 4 and plan.bus_size == 7
+    assert list(plan.record_sources) == [0, 1, 3, 2, 4, 6] and plan.checks[0][0] == 5
+
+
+@pytest.mark.parametrize("mode", ["fmi", "monolithic"])
+def test_a_decimated_run_records_the_samples_of_the_full_run_bit_for_bit(fmu_paths, mode):
+    """On steps not recorded the master reads only the live outputs; on recorded steps, on the
+    final sample off the grid (137 steps, every 10th kept) and on a stop between grid points it
+    reads all of them. So every row of a decimated run, the outputs only recorded (the rates)
+    included, is the full run's row at the same time, bit for bit: a value left from an earlier
+    step would differ (the actuators move throughout: asserted)."""
+    system = SystemDescription(
+        {"A": "Actuators", "B": "Actuators"},
+        [Connection("Commands.elevator", "A.elevator_cmd"), Connection("A.elevator", "B.elevator_cmd")])
+    paths = {"Actuators": fmu_paths["Actuators"]}
+
+    def run(decimation, stops=()):
+        return simulate(system, paths, duration=0.137, commands={"elevator": lambda t: 0.02 * (t > 0.01)},
+                        decimation=decimation, stop_conditions=list(stops), mode=mode)
+
+    full = run(1)
+    assert len(full.time) == 138 and "B.elevator_rate" in full.signals
+    assert np.all(np.diff(full.signals["B.elevator_rate"][30:]) != 0)  # moving every step
+    kept = [*range(0, 138, 10), 137]
+    decimated = run(10)
+    assert decimated.stop_reason == "completed" and np.array_equal(decimated.time, full.time[kept])
+    for name, values in full.signals.items():
+        assert np.array_equal(decimated.signals[name], values[kept]), name
+    elevator = full.signals["B.elevator"]
+    assert elevator[57] > elevator[56] >= elevator[:56].max()
+    threshold = (elevator[56] + elevator[57]) / 2  # first exceeded at step 57, off the grid
+    stopped = run(10, [StopCondition("B.elevator", lambda v: v > threshold, "B.elevator high")])
+    assert "B.elevator high" in stopped.stop_reason and stopped.steps == 57
+    kept = [*range(0, 57, 10), 57]
+    assert np.array_equal(stopped.time, full.time[kept])
+    for name, values in full.signals.items():
+        assert np.array_equal(stopped.signals[name], values[kept]), name
 
 
 def test_importing_the_master_loads_neither_fmpy_nor_scipy():

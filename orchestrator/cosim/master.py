@@ -53,12 +53,13 @@ Bus = "np.ndarray | list[float]"  # a run's bus: a float64 array (FMI) or a list
 class Wiring:
     """Where one component's values live during a run (worked out by `RunPlan`).
 
-    The bus is one vector (of the components' `bus_kind`) of every value that crosses a
-    connection: the commands first, then each component's live outputs (what others read, what
-    stop conditions watch), so a component writes its live outputs in one piece,
-    bus[live_first : live_first + len(live)].
-    The record block has one row per recorded sample and the same layout: the commands, then each
-    component's recorded outputs in one piece from column record_first.
+    The bus is one vector (of the components' `bus_kind`) of the commands, then of each
+    component's `outputs` in one piece from live_first: first its live outputs (what others read,
+    what stop conditions watch), then those only recorded. So one fmi2GetReal serves both: after
+    a step the component writes bus[live_first : live_first + len(live)] (a step not recorded) or
+    all its outputs (a recorded step), and a recorded row is then gathered from the bus.
+    The record block has one row per recorded sample: the commands, then each component's
+    recorded outputs in one piece from column record_first, in the order asked for.
     """
 
     inputs: tuple[str, ...]  # input variable names, in the order set
@@ -67,6 +68,7 @@ class Wiring:
     live_first: int
     recorded: tuple[str, ...]
     record_first: int
+    outputs: tuple[str, ...]  # on the bus from live_first: live, then the recorded others
 
 
 class Component(Protocol):
@@ -75,25 +77,26 @@ class Component(Protocol):
 
     `bus_kind` is the bus the component binds to: "array" (a float64 numpy array, which an FMU
     reads and writes in place through its address) or "list" (a Python list of floats, which
-    Python code indexes fastest). `bind` prepares the hot loop on a run's bus and record block,
-    after which four calls exist:
-    set_inputs(source) sets the inputs from `source` (the bus, or its copy at t for Jacobi) at the
-    wiring's positions; step(t, h) advances one communication step; get_live() writes the live
-    outputs into the bus; record(row) writes the recorded outputs into that row of the record block.
+    Python code indexes fastest). `bind` prepares the hot loop on a run's bus, after which three
+    calls exist, one call per component per step:
+    advance(source, t, h) sets the inputs from `source` (the bus, or its copy at t for Jacobi) at
+    the wiring's positions, advances one communication step and writes the live outputs into the
+    bus; advance_recorded(source, t, h) the same, writing all its outputs (a recorded step);
+    read_outputs() writes all its outputs into the bus (after initialisation, or for a sample
+    taken off the recording grid).
     """
 
     name: str
     bus_kind: str  # "array" or "list"
-    set_inputs: Callable[[Bus], None]
-    step: Callable[[float, float], None]
-    get_live: Callable[[], None]
-    record: Callable[[int], None]
+    advance: Callable[[Bus, float, float], None]
+    advance_recorded: Callable[[Bus, float, float], None]
+    read_outputs: Callable[[], None]
 
     def real_outputs(self) -> list[str]: ...
     def unit_of(self, variable: str) -> str: ...
     def parameter_values(self) -> dict: ...
     def initialize(self, parameters: dict, inputs: dict, start_time: float) -> None: ...
-    def bind(self, wiring: Wiring, bus: Bus, block: np.ndarray) -> None: ...
+    def bind(self, wiring: Wiring, bus: Bus) -> None: ...
     def reset(self) -> None: ...
     def close(self) -> None: ...
 
@@ -153,7 +156,7 @@ class FmiComponent:
         except FmuError as exc:
             raise StepFailure(self.name, str(exc).split(": ", 1)[-1]) from exc
 
-    def bind(self, wiring: Wiring, bus: np.ndarray, block: np.ndarray) -> None:
+    def bind(self, wiring: Wiring, bus: np.ndarray) -> None:
         slave = self.instance.slave
         component = slave.component
         set_real = _raw(slave.dll.fmi2SetReal, _SET_OR_GET_REAL)
@@ -161,40 +164,34 @@ class FmiComponent:
         do_step = _raw(slave.dll.fmi2DoStep, _DO_STEP)
         failed = self._failed
 
-        def references(names):
-            refs = (ctypes.c_uint * max(len(names), 1))(*self.instance.value_references(*names))
-            return refs, ctypes.addressof(refs), len(names)
-
-        in_refs, in_refs_at, n_in = references(wiring.inputs)
+        in_refs = _references(self.instance, wiring.inputs)
+        n_in, in_refs_at = len(wiring.inputs), ctypes.addressof(in_refs)
         in_values = np.empty(n_in)  # the input vector, gathered from the bus in one call
         in_values_at, sources = in_values.ctypes.data, wiring.sources
-        live_refs, live_refs_at, n_live = references(wiring.live)
-        live_at = bus.ctypes.data + wiring.live_first * bus.itemsize
-        rec_refs, rec_refs_at, n_rec = references(wiring.recorded)
-        rec_at, row_bytes = block.ctypes.data + wiring.record_first * block.itemsize, block.strides[0]
-        self._keep = (in_refs, in_values, live_refs, rec_refs, set_real, get_real, do_step, bus, block)
+        out_refs = _references(self.instance, wiring.outputs)  # live first: a prefix reads them
+        out_refs_at, outputs_at = ctypes.addressof(out_refs), bus.ctypes.data + wiring.live_first * bus.itemsize
+        self._keep = (in_refs, in_values, out_refs, set_real, get_real, do_step, bus)
 
-        def set_inputs(source: np.ndarray) -> None:
-            source.take(sources, out=in_values)
-            if set_real(component, in_refs_at, n_in, in_values_at) > WARNING:
-                failed("fmi2SetReal")
+        def advancing(n_read: int):
+            """advance(source, t, h): set the inputs, step, read the first n_read outputs."""
+            def advance(source: np.ndarray, t: float, h: float) -> None:
+                if n_in:
+                    source.take(sources, out=in_values)
+                    if set_real(component, in_refs_at, n_in, in_values_at) > WARNING:
+                        failed("fmi2SetReal")
+                if do_step(component, t, h, 1) > WARNING:
+                    failed("fmi2DoStep")
+                if n_read and get_real(component, out_refs_at, n_read, outputs_at) > WARNING:
+                    failed("fmi2GetReal")
+            return advance
 
-        def step(t: float, h: float) -> None:
-            if do_step(component, t, h, 1) > WARNING:
-                failed("fmi2DoStep")
-
-        def get_live() -> None:
-            if get_real(component, live_refs_at, n_live, live_at) > WARNING:
+        def read_outputs() -> None:
+            if wiring.outputs and get_real(component, out_refs_at, len(wiring.outputs), outputs_at) > WARNING:
                 failed("fmi2GetReal")
 
-        def record(row: int) -> None:
-            if get_real(component, rec_refs_at, n_rec, rec_at + row * row_bytes) > WARNING:
-                failed("fmi2GetReal")
-
-        self.set_inputs = set_inputs if n_in else _nothing
-        self.step = step
-        self.get_live = get_live if n_live else _nothing
-        self.record = record if n_rec else _nothing
+        self.advance = advancing(len(wiring.live))
+        self.advance_recorded = advancing(len(wiring.outputs))
+        self.read_outputs = read_outputs
 
     def _failed(self, call: str) -> NoReturn:
         errors = self.instance.errors()
@@ -215,6 +212,11 @@ class FmiComponent:
 
     def close(self) -> None:
         self.instance.close()
+
+
+def _references(instance, names) -> ctypes.Array:
+    """The value references of `names` as a C array (at least one element: a valid address)."""
+    return (ctypes.c_uint * max(len(names), 1))(*instance.value_references(*names))
 
 
 class InProcessComponent:
@@ -269,43 +271,42 @@ class InProcessComponent:
         if errors:
             raise StepFailure(self.name, errors[-1])
 
-    def bind(self, wiring: Wiring, bus: list, block: np.ndarray) -> None:
-        self._binding = (wiring, bus, block)
+    def bind(self, wiring: Wiring, bus: list) -> None:
+        self._binding = (wiring, bus)
         s = self.slave
         attributes = vars(s)  # the facade's variables (SuiteSlave: plain instance attributes)
         inputs = wiring.inputs
-        gather, live, recorded = (_getter(itemgetter, wiring.sources.tolist()),
-                                  _getter(attrgetter, wiring.live), _getter(attrgetter, wiring.recorded))
-        live_span = slice(wiring.live_first, wiring.live_first + len(wiring.live))
-        record_span = slice(wiring.record_first, wiring.record_first + len(wiring.recorded))
+        gather = _getter(itemgetter, wiring.sources.tolist())
         do_step, log = s.do_step, s.log_queue
 
-        def set_inputs(source: list) -> None:
-            attributes.update(zip(inputs, gather(source)))
+        def advancing(names: tuple[str, ...]):
+            """advance(source, t, h): set the inputs, step, write `names` (a prefix of the
+            outputs) into the bus."""
+            read, span = _getter(attrgetter, names), slice(wiring.live_first, wiring.live_first + len(names))
 
-        def step(t: float, h: float) -> None:
-            if not do_step(t, h):
-                self._raise_logged_error()
-                raise StepFailure(self.name, "step refused")
-            log.clear()
+            def advance(source: list, t: float, h: float) -> None:
+                if inputs:
+                    attributes.update(zip(inputs, gather(source)))
+                if not do_step(t, h):
+                    self._raise_logged_error()
+                    raise StepFailure(self.name, "step refused")
+                log.clear()
+                if read is not None:
+                    bus[span] = read(s)
+            return advance
 
-        def get_live() -> None:
-            bus[live_span] = live(s)
+        def read_outputs() -> None:
+            if read_all is not None:
+                bus[all_span] = read_all(s)
 
-        def record(row: int) -> None:
-            block[row, record_span] = recorded(s)
-
-        self.set_inputs = set_inputs if inputs else _nothing
-        self.step = step
-        self.get_live = get_live if live else _nothing
-        self.record = record if recorded else _nothing
+        read_all = _getter(attrgetter, wiring.outputs)
+        all_span = slice(wiring.live_first, wiring.live_first + len(wiring.outputs))
+        self.advance = advancing(wiring.live)
+        self.advance_recorded = advancing(wiring.outputs)
+        self.read_outputs = read_outputs
 
     def close(self) -> None:
         pass
-
-
-def _nothing(*args) -> None:
-    """The bound call of a component with no inputs, no live or no recorded outputs."""
 
 
 def _getter(kind, keys):
@@ -430,6 +431,7 @@ class RunPlan:
     wiring: dict[str, Wiring]
     bus_position: dict[tuple[str, str], int]  # (component or Commands, output) -> bus position
     signal_names: tuple[str, ...]  # the record block's columns
+    record_sources: np.ndarray  # the bus position of each column (intp)
     checks: tuple[tuple[int, Callable[[float], bool], str], ...]  # (bus position, predicate, reason)
     n_steps: int
     step: float
@@ -456,13 +458,14 @@ class RunPlan:
                 for name in order}
         recorded = {name: list(record.get(name, []) if record else components[name].real_outputs())
                     for name in order}
+        outputs = {name: list(dict.fromkeys(live[name] + recorded[name])) for name in order}
         position = {(COMMANDS, n): i for i, n in enumerate(command_names)}
         live_first, record_first = {}, {}
         bus_end = column = len(command_names)
         for name in order:
             live_first[name], record_first[name] = bus_end, column
-            position.update({(name, v): bus_end + i for i, v in enumerate(live[name])})
-            bus_end += len(live[name])
+            position.update({(name, v): bus_end + i for i, v in enumerate(outputs[name])})
+            bus_end += len(outputs[name])
             column += len(recorded[name])
         connections = {name: tuple(system.inputs_of(name)) for name in order}
         wiring = {name: Wiring(
@@ -470,17 +473,21 @@ class RunPlan:
             sources=np.array([position[(c.source_component, c.source_variable)]
                               for c in connections[name]], dtype=np.intp),
             live=tuple(live[name]), live_first=live_first[name],
-            recorded=tuple(recorded[name]), record_first=record_first[name]) for name in order}
+            recorded=tuple(recorded[name]), record_first=record_first[name],
+            outputs=tuple(outputs[name])) for name in order}
         signal_names = tuple([f"{COMMANDS}.{n}" for n in command_names]
                              + [f"{name}.{v}" for name in order for v in recorded[name]])
+        record_sources = np.array([position[(COMMANDS, n)] for n in command_names]
+                                  + [position[(name, v)] for name in order for v in recorded[name]],
+                                  dtype=np.intp)
         checks = tuple((position[w], s.predicate, s.reason) for w, s in zip(watched, stop_conditions))
         functions = tuple(getattr(commands[n], "function", commands[n]) for n in command_names)
         return cls(order, connections, command_names, functions, wiring, position, signal_names,
-                   checks, **settings)
+                   record_sources, checks, **settings)
 
     @property
     def bus_size(self) -> int:
-        return len(self.command_names) + sum(len(w.live) for w in self.wiring.values())
+        return len(self.command_names) + sum(len(w.outputs) for w in self.wiring.values())
 
     def bind(self, components: dict[str, Component]) -> tuple[Bus, "_Recording"]:
         """The bus and the record block, allocated once, and every component bound to them."""
@@ -489,29 +496,30 @@ class RunPlan:
             raise ValueError(f"components of bus kinds {sorted(kinds)} cannot share one bus")
         bus = [0.0] * self.bus_size if kinds == {"list"} else np.zeros(self.bus_size)
         recording = _Recording(self.n_steps // self.decimation + 2,  # + t0, + a final or stopping
-                               len(self.signal_names), len(self.command_names))  # sample off the grid
+                               self.record_sources, kinds == {"list"})  # sample off the grid
         for name in self.order:
-            components[name].bind(self.wiring[name], bus, recording.data)
+            components[name].bind(self.wiring[name], bus)
         return bus, recording
 
 
 class _Recording:
-    """The record block (rows of samples, preallocated, NaN until written) and its time column."""
+    """The record block (rows of samples, preallocated, NaN until written) and its time column;
+    a row is gathered from the bus (every component has written all its outputs there)."""
 
-    def __init__(self, n_rows: int, n_columns: int, n_commands: int):
-        self.data = np.full((n_rows, n_columns), np.nan)
+    def __init__(self, n_rows: int, sources: np.ndarray, list_bus: bool):
+        self.data = np.full((n_rows, len(sources)), np.nan)
         self.times = np.empty(n_rows)
         self.rows = 0
-        self.n_commands = n_commands
-        self.component_records: list[Callable[[int], None]] = []  # set by the loop: the bound
-        # calls after initialisation (an in-process component re-binds when it is reset)
+        self._sources = sources
+        self._gather = _getter(itemgetter, sources.tolist()) if list_bus else None
 
     def store(self, t: float, bus: Bus) -> None:
         row = self.rows
         self.times[row] = t
-        self.data[row, :self.n_commands] = bus[:self.n_commands]
-        for record in self.component_records:
-            record(row)
+        if self._gather is not None:
+            self.data[row] = self._gather(bus)
+        elif len(self._sources):
+            bus.take(self._sources, out=self.data[row])
         self.rows = row + 1
 
     def nan_in_last_row(self) -> np.ndarray:
@@ -543,7 +551,7 @@ def _initialize(plan: RunPlan, components: dict[str, Component], bus: Bus,
     def initialize(name: str) -> None:
         used[name] = current_inputs(name)
         components[name].initialize(parameters[name], used[name], t0)
-        components[name].get_live()
+        components[name].read_outputs()
         known.add(name)
 
     for name in plan.order:
@@ -569,11 +577,19 @@ def _loop(plan: RunPlan, components: dict[str, Component], bus: Bus,
     """Step from the initial state to the end or to a stop; every recorded row is kept."""
     t0, h, n_steps, decimation = plan.start_time, plan.step, plan.n_steps, plan.decimation
     n_commands, command_functions, checks = len(plan.command_names), plan.command_functions, plan.checks
-    steppers = [(components[name].set_inputs, components[name].step, components[name].get_live)
-                for name in plan.order]
+    # Bound after initialisation (an in-process component re-binds when it is reset).
+    advancing = [components[name].advance for name in plan.order]  # a step not recorded
+    advancing_recorded = [components[name].advance_recorded for name in plan.order]
+    readers = [components[name].read_outputs for name in plan.order]
     jacobi, stop_on_nan, progress = plan.jacobi, plan.stop_on_nan, plan.progress
-    recording.component_records = [components[name].record for name in plan.order]
     store = recording.store
+
+    def store_off_grid(t: float) -> None:
+        """A sample after a step not recorded: the outputs only recorded are read first."""
+        for read_outputs in readers:
+            read_outputs()
+        store(t, bus)
+
     store(t0, bus)
     t = t0
     stop_reason, failed = "completed", False
@@ -587,12 +603,11 @@ def _loop(plan: RunPlan, components: dict[str, Component], bus: Bus,
             t = t0 + k * h
             bus[:n_commands] = [f(t) for f in command_functions]
             source = bus.copy() if jacobi else bus  # Jacobi: every input sees the values at t
-            for set_inputs, step, get_live in steppers:
-                set_inputs(source)
-                step(t, h)
-                get_live()
+            recorded = (k + 1) % decimation == 0
+            for advance in advancing_recorded if recorded else advancing:
+                advance(source, t, h)
             t = t0 + (k + 1) * h
-            if (k + 1) % decimation == 0:
+            if recorded:
                 store(t, bus)
                 if stop_on_nan:
                     bad = recording.nan_in_last_row()
@@ -601,15 +616,15 @@ def _loop(plan: RunPlan, components: dict[str, Component], bus: Bus,
                                     recorded=True)
             for i, predicate, reason in checks:
                 if predicate(bus[i]):
-                    raise _Stop(reason, recorded=(k + 1) % decimation == 0)
+                    raise _Stop(reason, recorded=recorded)
             if progress is not None and k % 1000 == 0:
                 progress((k + 1) / n_steps)
         if n_steps % decimation:
-            store(t, bus)
+            store_off_grid(t)
     except _Stop as stop:
         stop_reason = f"stopped at t = {t:.4f} s: {stop}"
         if not stop.recorded:  # keep the sample that triggered the stop
-            store(t, bus)
+            store_off_grid(t)
     except StepFailure as exc:
         stop_reason, failed = f"failed at t = {t:.4f} s: {exc}", True
     except KeyboardInterrupt:
