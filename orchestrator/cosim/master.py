@@ -295,12 +295,13 @@ class InProcessComponent:
                     bus[span] = read(s)
             return advance
 
+        read_all = _getter(attrgetter, wiring.outputs)
+        all_span = slice(wiring.live_first, wiring.live_first + len(wiring.outputs))
+
         def read_outputs() -> None:
             if read_all is not None:
                 bus[all_span] = read_all(s)
 
-        read_all = _getter(attrgetter, wiring.outputs)
-        all_span = slice(wiring.live_first, wiring.live_first + len(wiring.outputs))
         self.advance = advancing(wiring.live)
         self.advance_recorded = advancing(wiring.outputs)
         self.read_outputs = read_outputs
