@@ -65,21 +65,23 @@ class UnknownFmuError(KeyError):
         return str(self.args[0])
 
 
-def facade_class(model: str) -> type:
-    """The pythonfmu facade class of the suite FMU `model` (fmus/<folder>/fmu.py, class `model`),
-    for running or inspecting it in this process without building it."""
+def _module(model: str, name: str):
+    """The module fmus/<folder of model>/<name>.py; UnknownFmuError for a model not of the suite."""
     try:
         folder = FMU_FOLDERS[model]
     except (KeyError, TypeError):
         raise UnknownFmuError(f"{model!r}: not an FMU of this suite ({', '.join(FMU_FOLDERS)})") from None
-    return getattr(importlib.import_module(f"{__package__}.{folder}.fmu"), model)
+    return importlib.import_module(f"{__package__}.{folder}.{name}")
+
+
+def facade_class(model: str) -> type:
+    """The pythonfmu facade class of the suite FMU `model` (fmus/<folder>/fmu.py, class `model`),
+    for running or inspecting it in this process without building it."""
+    return getattr(_module(model, "fmu"), model)
 
 
 def models_from_parameters(model: str, values: dict) -> object:
     """The models the suite FMU `model` builds from these parameter values, as its facade does at
     initialisation (ParameterError, naming the parameter, for a value it would refuse): lets a
     scenario be refused before any FMU is built or run."""
-    if model not in FMU_FOLDERS:
-        raise UnknownFmuError(f"{model!r}: not an FMU of this suite ({', '.join(FMU_FOLDERS)})")
-    module = importlib.import_module(f"{__package__}.{FMU_FOLDERS[model]}.parameters")
-    return getattr(module, MODELS_FROM_PARAMETERS[model])(values)
+    return getattr(_module(model, "parameters"), MODELS_FROM_PARAMETERS[model])(values)

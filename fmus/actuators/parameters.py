@@ -26,8 +26,9 @@ def rest_position(p: ChannelParameters) -> float:
 @dataclass(frozen=True)
 class ChannelStart:
     """Where one channel starts: the FMU parameter <channel>_initial_position ("{unit}": the
-    channel's, rad or N). Its range, the channel's position limits, depends on other parameters:
-    `core.ActuatorChannel` checks it when the channel is set at rest there."""
+    channel's, rad or N). Its range, the positions the channel can rest at, depends on other
+    parameters: `ChannelParameters.check_rest_position` checks it (in `actuators_from_parameters`,
+    and in the core when a channel is set at rest there)."""
 
     initial_position: float = parameter(
         0.0, "{unit}", "position at rest at t = 0 (used when initial_position_from_command is false)")
