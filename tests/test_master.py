@@ -200,6 +200,26 @@ def test_a_decimated_run_records_the_samples_of_the_full_run_bit_for_bit(fmu_pat
         assert np.array_equal(stopped.signals[name], values[kept]), name
 
 
+@pytest.mark.parametrize("mode", ["fmi", "monolithic"])
+def test_every_recorded_command_is_its_profile_at_the_start_of_the_step(fmu_paths, mode):
+    """The master writes a profile that says it is constant once, at t0, and evaluates the others
+    every step (a doublet elevator here, the other six channels constant). A sample at t = (k+1) h
+    holds the commands the step from t = k h was taken with, the first sample those at t0: so each
+    column equals its profile there, bit for bit, whichever way it was written."""
+    sc = short("elevator-doublet-turbulence", 2.5)
+    assert sc.commands["elevator"].constant is None
+    assert all(p.constant is not None for c, p in sc.commands.items() if c != "elevator")
+    sc.decimation = 1
+    result = fly(sc, fmu_paths, mode)
+    step_start = np.concatenate([[0.0], np.arange(len(result.time) - 1) * sc.step])
+    for channel, profile in sc.commands.items():
+        column = result.signals.get(f"Commands.{channel}")
+        if column is None:  # a channel no FMU reads is not on the bus
+            continue
+        assert np.array_equal(column, [profile(t) for t in step_start]), channel
+    assert np.ptp(result.signals["Commands.elevator"]) > 0.03  # the +-1 deg doublet is in the record
+
+
 def test_importing_the_master_loads_neither_fmpy_nor_scipy():
     """Scenario validation imports the master (its schemes and stop conditions): fmpy is loaded
     only where an FMU is instantiated, scipy only at an actuator's first step."""

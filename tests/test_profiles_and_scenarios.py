@@ -73,6 +73,23 @@ def test_every_bundled_scenario_loads():
         assert sc.duration > 0 and set(sc.commands) == set(scenario.COMMAND_CHANNELS)
 
 
+def test_a_profile_says_it_is_constant_only_when_its_value_never_changes():
+    """The master writes a command whose profile gives `constant` once instead of every step, so
+    that value must be the function's at every t; every other kind (even a step of amplitude 0
+    with a start) is evaluated every step. Over every bundled scenario's seven channels too."""
+    c = profile("thrust_kN", type="constant", value=20.0)
+    assert c.constant == 20e3
+    assert {c(t) for t in np.linspace(-5.0, 100.0, 1001)} == {20e3}
+    for kind in ({"type": "step", "start": 1.0, "amplitude": 0.0},
+                 {"type": "sine", "amplitude": 1.0, "frequency": 1.0}):
+        assert profile("elevator_deg", **kind).constant is None
+    times = np.linspace(0.0, 60.0, 6001)
+    for name in scenario.bundled():
+        for channel, p in scenario.load(name).commands.items():
+            if p.constant is not None:
+                assert {p(t) for t in times} == {p.constant}, (name, channel)
+
+
 def test_validating_a_scenario_loads_neither_fmpy_nor_the_campaign_engine():
     """Validation reads the FMUs' facade classes, never a built FMU: fmpy (the FMI host) stays
     unloaded, and so do Dask and orchestrator/campaign/ (the campaign depends on the scenario,

@@ -429,6 +429,7 @@ class RunPlan:
     connections: dict[str, tuple[Connection, ...]]  # component -> the connections into it
     command_names: tuple[str, ...]
     command_functions: tuple[Callable[[float], float], ...]
+    varying_commands: tuple[int, ...]  # the commands (bus positions) not constant: set every step
     wiring: dict[str, Wiring]
     bus_position: dict[tuple[str, str], int]  # (component or Commands, output) -> bus position
     signal_names: tuple[str, ...]  # the record block's columns
@@ -483,8 +484,11 @@ class RunPlan:
                                   dtype=np.intp)
         checks = tuple((position[w], s.predicate, s.reason) for w, s in zip(watched, stop_conditions))
         functions = tuple(getattr(commands[n], "function", commands[n]) for n in command_names)
-        return cls(order, connections, command_names, functions, wiring, position, signal_names,
-                   record_sources, checks, **settings)
+        # A profile that says it is constant (scenario/profiles.py) is written once, at t0.
+        varying = tuple(i for i, n in enumerate(command_names)
+                        if getattr(commands[n], "constant", None) is None)
+        return cls(order, connections, command_names, functions, varying, wiring, position,
+                   signal_names, record_sources, checks, **settings)
 
     @property
     def bus_size(self) -> int:
@@ -577,7 +581,8 @@ def _loop(plan: RunPlan, components: dict[str, Component], bus: Bus,
           recording: _Recording) -> _Outcome:
     """Step from the initial state to the end or to a stop; every recorded row is kept."""
     t0, h, n_steps, decimation = plan.start_time, plan.step, plan.n_steps, plan.decimation
-    n_commands, command_functions, checks = len(plan.command_names), plan.command_functions, plan.checks
+    varying_commands = [(i, plan.command_functions[i]) for i in plan.varying_commands]
+    checks = plan.checks
     # Bound after initialisation (an in-process component re-binds when it is reset).
     advancing = [components[name].advance for name in plan.order]  # a step not recorded
     advancing_recorded = [components[name].advance_recorded for name in plan.order]
@@ -602,7 +607,8 @@ def _loop(plan: RunPlan, components: dict[str, Component], bus: Bus,
             if interrupt.pressed:
                 raise KeyboardInterrupt
             t = t0 + k * h
-            bus[:n_commands] = [f(t) for f in command_functions]
+            for i, command in varying_commands:
+                bus[i] = command(t)
             source = bus.copy() if jacobi else bus  # Jacobi: every input sees the values at t
             recorded = (k + 1) % decimation == 0
             for advance in advancing_recorded if recorded else advancing:

@@ -101,6 +101,8 @@ class Profile:
     channel: str
     unit: str
     function: Callable[[float], float]
+    constant: float | None = None  # the value, when the profile is one for all t (the master
+    #                                then writes it once, not every step)
 
     def __call__(self, t: float) -> float:
         return self.function(t)
@@ -133,7 +135,7 @@ def build_profile(key: str, spec: dict, base_dir: Path, base_value: float = 0.0)
 
     if kind == "constant":
         value = num("value") * factor
-        return Profile(channel, si, lambda t: value)
+        return Profile(channel, si, lambda t: value, constant=value)
     if kind == "table":
         times, values = _read_table(where, base_dir / str(spec["file"]))
         values = values * factor

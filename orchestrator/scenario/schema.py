@@ -398,7 +398,8 @@ def _commands(data: dict, base_dir: Path, airframe_parameters: dict,
         base["thrust"] = 1.0  # the thrust actuator's lower limit
     else:
         raise ScenarioError(f"base_commands = {base_kind!r}: expected 'document', 'zero' or 'trim'")
-    commands = {c: Profile(c, COMMAND_UNITS[c], (lambda v: lambda t: v)(base[c])) for c in COMMAND_CHANNELS}
+    commands = {c: Profile(c, COMMAND_UNITS[c], (lambda v: lambda t: v)(base[c]), constant=base[c])
+                for c in COMMAND_CHANNELS}
     table = data.get("commands", {})
     if not isinstance(table, dict):
         raise ScenarioError(f"commands = {table!r}: expected tables like [commands.elevator_deg]")
