@@ -4,9 +4,11 @@
     F16SIM_KERNELS=plain python benchmarks/bench_cosim.py     (the plain-Python physics; see fmus/kernels.py)
 
 The document scenario with moderate turbulence and the sensors on, at 1 ms (or any scenario by
-name or path, as it is, e.g. nasa-f16-elevator-doublet-turbulence). FMI, monolithic and JSBSim
-runs alternate so that machine noise hits all alike; medians are reported, and each ratio is the
-median of the per-turn ratios. --profile adds where the time goes per FMU.
+name or path, as it is, e.g. nasa-f16-elevator-doublet-turbulence). FMI (stepped by the master's C
+stepper where it is compiled, and by its per-FMU Python calls), monolithic and JSBSim runs alternate
+so that machine noise hits all alike; medians are reported, and each ratio is the median of the
+per-turn ratios. --profile adds where the time goes per FMU (on the Python stepping path, whose
+calls can be timed one by one).
 
 JSBSim (pip install 'f16sim[bench]', skipped with a message when missing): its bundled C++ `f16`
 model, trimmed at 10 000 ft and 200 m/s, the same duration at dt = 1 ms, MIL-SPEC Dryden
@@ -40,7 +42,7 @@ def fly(sc, paths, mode, **kw):
                            stop_conditions=sc.stop_conditions, mode=mode, **kw)
 
 
-def profile(sc, paths, mode) -> dict[tuple[str, str], float]:
+def profile(sc, paths, mode, **kw) -> dict[tuple[str, str], float]:
     """Seconds spent per component and call (advance: set inputs, step, read the live outputs; or
     advance_recorded on a recorded step), by wrapping the bound calls."""
     totals: dict[tuple[str, str], float] = {}
@@ -63,7 +65,7 @@ def profile(sc, paths, mode) -> dict[tuple[str, str], float]:
     for cls in classes:
         cls.bind = timed_bind
     try:
-        result = fly(sc, paths, mode)
+        result = fly(sc, paths, mode, **kw)
     finally:
         for cls, bind in originals.items():
             cls.bind = bind
@@ -123,37 +125,46 @@ def main() -> None:
     compiled = [b.name for b in builds if b.kernels.startswith("compiled")]
     kernel_paths = f"compiled in {len(compiled)} of {len(builds)} ({', '.join(compiled) or 'none'})"
     jsbsim_run = jsbsim_flight(args.duration, sc.step)
-    walls = {"fmi": [], "monolithic": [], **({"JSBSim": []} if jsbsim_run else {})}
+    # label -> (mode, stepping); "fmi, Python calls": the same FMUs stepped by the master's
+    # per-FMU ctypes calls instead of its C stepper (orchestrator/cosim/stepping.py)
+    runs = {"fmi": ("fmi", "auto"), "fmi, Python calls": ("fmi", "python"),
+            "monolithic": ("monolithic", "auto")}
+    walls = {label: [] for label in runs} | ({"JSBSim": []} if jsbsim_run else {})
+    stepping = ""
     for _ in range(args.runs):
-        for mode in walls:
-            if mode == "JSBSim":
-                walls[mode].append(jsbsim_run())
+        for label in walls:
+            if label == "JSBSim":
+                walls[label].append(jsbsim_run())
                 continue
-            result = fly(sc, paths, mode)
+            mode, how = runs[label]
+            result = fly(sc, paths, mode, stepping=how)
             assert result.stop_reason == "completed", result.stop_reason
-            walls[mode].append(result.wall_time)
+            walls[label].append(result.wall_time)
+            stepping = result.stepping if label == "fmi" else stepping
     steps = round(args.duration / sc.step)
     print(f"machine: {platform.machine()} {os.cpu_count()} cores, Python {platform.python_version()}; "
           f"{args.duration:g} s at {sc.step * 1e3:g} ms, "
           + (f"scenario {sc.name}" if args.scenario else "moderate turbulence, sensors on"))
-    print(f"kernels: FMUs {kernel_paths}; in-process {kernels.in_process().describe()}")
-    for mode, times in walls.items():
+    print(f"kernels: FMUs {kernel_paths}; in-process {kernels.in_process().describe()}; "
+          f"fmi stepping: {stepping}")
+    for label, times in walls.items():
         wall = statistics.median(times)
-        print(f"{mode:>11}: {wall:6.2f} s wall  {wall / steps * 1e6:6.1f} us/step  real-time factor "
+        print(f"{label:>17}: {wall:6.2f} s wall  {wall / steps * 1e6:6.1f} us/step  real-time factor "
               f"{args.duration / wall:5.1f}  (median of {args.runs}; min {min(times):.2f} s)")
 
     def paired(a: str, b: str) -> float:
         return statistics.median(x / y for x, y in zip(walls[a], walls[b]))
-    print(f"FMI overhead (fmi / monolithic, paired runs): median {paired('fmi', 'monolithic'):.2f}")
+    print(f"FMI overhead (fmi / monolithic, paired runs): median {paired('fmi', 'monolithic'):.2f}; "
+          f"C stepper / Python calls: {paired('fmi', 'fmi, Python calls'):.2f}")
     if jsbsim_run:
         print(f"time / JSBSim's (paired runs): fmi {paired('fmi', 'JSBSim'):.1f}x, "
               f"monolithic {paired('monolithic', 'JSBSim'):.1f}x")
     else:
         print("JSBSim: not installed, its side-by-side run is skipped (pip install 'f16sim[bench]')")
-    if args.profile:
+    if args.profile:  # per FMU: through the Python stepping path, whose calls can be timed one by one
         for mode in ("fmi", "monolithic"):
-            per_step = profile(sc, paths, mode)
-            print(f"\nwhere the time goes, {mode} (us per step):")
+            per_step = profile(sc, paths, mode, stepping="python")
+            print(f"\nwhere the time goes, {mode}{', Python calls' * (mode == 'fmi')} (us per step):")
             for (component, call), seconds in sorted(per_step.items(), key=lambda kv: -kv[1]):
                 print(f"  {component:12} {call:16} {seconds * 1e6:7.1f}")
 

@@ -104,7 +104,8 @@ def _cython_version() -> str | None:
         return None
 
 
-def _compiler() -> str | None:
+def c_compiler() -> str | None:
+    """The C compiler found here (the export library's choice: Python's own CC, cc, gcc, clang)."""
     from .export import _compiler as find_compiler  # the C compiler the export library uses
     return find_compiler()
 
@@ -133,11 +134,12 @@ def build_key(choice: str | None = None) -> str:
     kind, _ = resolve(choice)
     if kind == PLAIN:
         return PLAIN
-    return f"{COMPILED} cython={_cython_version()} cc={_compiler()} flags={' '.join(C_FLAGS)}"
+    return f"{COMPILED} cython={_cython_version()} cc={c_compiler()} flags={' '.join(C_FLAGS)}"
 
 
-def _default_cache() -> Path:
-    """Compiled modules of this user, keyed by digest of everything that decides them (never stale)."""
+def cache_directory() -> Path:
+    """Compiled modules of this user, keyed by digest of everything that decides them (never
+    stale); the master's C stepper (orchestrator/cosim/stepping.py) is cached here too."""
     user = os.getuid() if hasattr(os, "getuid") else os.environ.get("USERNAME", "user")  # Windows: no uid
     return Path(tempfile.gettempdir()) / f"f16sim-kernels-{user}"
 
@@ -159,7 +161,7 @@ def _module_digest(module: str, source: Path) -> str:
 
 
 def _cached_path(module: str, source: Path, cache: Path | None = None) -> Path:
-    cache = Path(cache) if cache else _default_cache()
+    cache = Path(cache) if cache else cache_directory()
     suffix = importlib.machinery.EXTENSION_SUFFIXES[0]
     return cache / _module_digest(module, source) / (module.rpartition(".")[2] + suffix)
 
@@ -167,7 +169,7 @@ def _cached_path(module: str, source: Path, cache: Path | None = None) -> Path:
 def compiled_module(module: str, source: Path, cache: Path | None = None) -> Path:
     """The extension module `module` (dotted name) compiled from `source`, from the cache or built
     into it now (concurrent builders race safely: the last atomic rename wins, all equal)."""
-    cache = Path(cache) if cache else _default_cache()
+    cache = Path(cache) if cache else cache_directory()
     target = _cached_path(module, source, cache)
     if target.is_file():
         return target
@@ -188,7 +190,7 @@ def compiled_module(module: str, source: Path, cache: Path | None = None) -> Pat
         commands = [
             [sys.executable, "-m", "cython", "-3", "--module-name", module,
              *(f"-X{d}" for d in CYTHON_DIRECTIVES), str(python_file), "-o", str(c_file)],
-            [_compiler() or "cc", *C_FLAGS, f"-I{sysconfig.get_paths()['include']}", str(c_file),
+            [c_compiler() or "cc", *C_FLAGS, f"-I{sysconfig.get_paths()['include']}", str(c_file),
              "-o", str(stage / target.name)],
         ]
         for command in commands:

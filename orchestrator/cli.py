@@ -28,7 +28,7 @@ import sys
 import textwrap
 from pathlib import Path
 
-from ..fmus import build, registry
+from ..fmus import build, kernels, registry
 
 SUMMARY_SIGNALS = [  # (signal, label, to display, unit)
     ("Airframe.airspeed", "airspeed V", 1.0, "m/s"),
@@ -68,7 +68,8 @@ def _run(args) -> int:
         return 1
     bar.close()
     print(f"{result.stop_reason}; simulated {result.stop_time:.3f} s in {result.wall_time:.2f} s wall "
-          f"(real-time factor {result.real_time_factor:.1f}, mode {args.mode})")
+          f"(real-time factor {result.real_time_factor:.1f}, mode {args.mode}"
+          f"{', ' + result.stepping if args.mode == 'fmi' else ''})")
     print(f"{'':14}{'final':>12}{'min':>12}{'max':>12}")
     for name, label, factor, unit in SUMMARY_SIGNALS:
         if name in result.signals and len(result.signals[name]):
@@ -351,6 +352,9 @@ def main(argv: list[str] | None = None) -> int:
         where = f": {exc.filename}" if exc.filename else ""
         print(f"f16sim {args.command}: {exc.strerror or exc}{where}", file=sys.stderr)
         return 1
+    except kernels.KernelError as exc:  # F16SIM_KERNELS names no choice, or "compiled" cannot be had
+        print(f"f16sim {args.command}: {exc}", file=sys.stderr)
+        return 2
 
 
 def _version() -> str:

@@ -93,6 +93,23 @@ def test_the_console_command_flies_in_its_own_process_and_exits_zero(tmp_path):
     assert p.stdout.startswith("completed; simulated 1.000 s") and (tmp_path / "run" / "timeseries.csv").exists()
 
 
+def test_a_bad_kernel_choice_is_named_with_the_allowed_ones_and_exit_2_without_a_traceback(tmp_path):
+    """F16SIM_KERNELS (the physics kernels and the master's stepper, docs/kernels.md) misspelt:
+    `run` stops before building anything and says what the choices are."""
+    import os
+    import subprocess
+    import sys
+
+    (tmp_path / "short.toml").write_text(SHORT)
+    p = subprocess.run([sys.executable, "-m", "f16sim.orchestrator.cli", "run", str(tmp_path / "short.toml"),
+                        "--out", str(tmp_path / "run"), "--no-plots", "--build-dir", str(tmp_path / "fmus")],
+                       capture_output=True, text=True, env={**os.environ, "F16SIM_KERNELS": "fastest"})
+    assert p.returncode == 2 and "Traceback" not in p.stderr
+    assert p.stderr.splitlines()[-1] == ("f16sim run: F16SIM_KERNELS = 'fastest' is not a kernel choice; "
+                                         "allowed: auto, compiled, plain")
+    assert not (tmp_path / "run").exists() and not (tmp_path / "fmus").exists()
+
+
 def test_an_fmu_refusing_its_parameters_at_initialisation_is_one_line_and_exit_1(tmp_path, capsys,
                                                                                  monkeypatch):
     """The FMU's own refusal, should a value pass the scenario's check (here the check is switched

@@ -7,7 +7,9 @@ import math
 import numpy as np
 import pytest
 from f16sim.orchestrator.scenario import schema as scenario
-from f16sim.orchestrator.cosim.master import StopCondition, simulate
+from f16sim.fmus import kernels
+from f16sim.orchestrator.cosim import stepping
+from f16sim.orchestrator.cosim.master import SCHEMES, STEPPINGS, StopCondition, simulate
 from f16sim.orchestrator.io.results import mat_name, read_timeseries
 from f16sim.orchestrator.run import run_scenario
 from f16sim.orchestrator.cosim.system import Connection, SystemDescription
@@ -50,6 +52,45 @@ def test_fmi_cosimulation_equals_the_in_process_models_bit_for_bit(fmu_paths, sc
     # The record is not trivially constant: turbulence and the doublet moved the aircraft.
     assert np.ptp(fmi.signals["Environment.turbulence_w"]) > 0.1
     assert np.ptp(fmi.signals["Sensors.angular_rate_y_measured"]) > 0.01
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_the_c_stepper_makes_the_runs_of_the_per_fmu_python_calls_bit_for_bit(fmu_paths, scheme):
+    """stepping.py: one C call per step makes the FMI calls the Python path makes (set, step, get
+    per FMU, in order), on the same values: every recorded value is equal, and each run says which
+    path it took. With F16SIM_KERNELS=plain both take the Python path, and say so."""
+    sc = short("elevator-doublet-turbulence", 2.0)
+    sc.scheme = scheme
+    native, python = fly(sc, fmu_paths, "fmi"), fly(sc, fmu_paths, "fmi", stepping="python")
+    assert python.stepping == "Python per-FMU calls (stepping = 'python' asked for)"
+    if kernels.requested() == kernels.PLAIN:
+        assert native.stepping == "Python per-FMU calls (F16SIM_KERNELS=plain)"
+    else:
+        assert native.stepping == "C stepper"
+    assert native.stop_reason == python.stop_reason == "completed" and len(native.time) == 201
+    for name in native.signals:
+        assert np.array_equal(native.signals[name], python.signals[name]), name
+    assert np.ptp(native.signals["Environment.turbulence_w"]) > 0.1
+
+
+def test_without_a_c_compiler_the_master_steps_through_python_and_says_why(fmu_paths, monkeypatch):
+    """The tested fallback of the C stepper: no compiler found -> the Python path, the run's
+    `stepping` names the reason and the numbers are those of the stepper; F16SIM_KERNELS=compiled
+    then refuses in one line naming what is missing."""
+    reference = fly(short("document", 0.3), fmu_paths, "fmi")
+    monkeypatch.setattr(stepping, "_LIBRARY", None)
+    monkeypatch.setattr(kernels, "c_compiler", lambda: None)
+    monkeypatch.setenv("F16SIM_KERNELS", "auto")
+    fallback = fly(short("document", 0.3), fmu_paths, "fmi")
+    assert fallback.stepping == "Python per-FMU calls (no C compiler found)"
+    for name in reference.signals:
+        assert np.array_equal(fallback.signals[name], reference.signals[name]), name
+    monkeypatch.setattr(stepping, "_LIBRARY", None)
+    monkeypatch.setenv("F16SIM_KERNELS", "compiled")
+    with pytest.raises(kernels.KernelError, match="stepper cannot be compiled here .*no C compiler found"):
+        fly(short("document", 0.3), fmu_paths, "fmi")
+    with pytest.raises(ValueError, match="stepping = 'fast': expected one of"):
+        fly(short("document", 0.3), fmu_paths, "fmi", stepping="fast")
 
 
 def test_jacobi_delays_a_chained_input_by_exactly_one_step():
@@ -109,10 +150,11 @@ def test_ground_crossing_stops_the_run_and_keeps_what_was_recorded(fmu_paths, tm
     assert "ground crossing" in record["stop_reason"] and record["fmu_source_digests"].keys() == set(MODELS)
 
 
-def test_an_fmu_error_part_way_names_the_fmu_and_variable_and_keeps_the_record(fmu_paths):
+@pytest.mark.parametrize("stepping_path", STEPPINGS)
+def test_an_fmu_error_part_way_names_the_fmu_and_variable_and_keeps_the_record(fmu_paths, stepping_path):
     sc = short("document", 1.0)
     sc.commands["rudder"] = lambda t: math.nan if t >= 0.5 else 0.0
-    result = fly(sc, fmu_paths, "fmi")
+    result = fly(sc, fmu_paths, "fmi", stepping=stepping_path)
     assert result.failed
     assert result.stop_reason.startswith("failed at t = 0.5000 s: Actuators: rudder_cmd = nan")
     assert 0.49 <= result.time[-1] <= 0.5 and not np.isnan(result.signals["Airframe.alpha"]).any()

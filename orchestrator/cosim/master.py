@@ -32,9 +32,11 @@ from typing import Callable, NoReturn, Protocol
 import numpy as np
 
 from ...fmus.registry import facade_class
+from .stepping import CALL_NAMES, FmuCalls, Stepping, SystemStepper, library as stepper_library
 from .system import COMMANDS, BindingError, Connection, SystemDescription, bound_parameters
 
 SCHEMES = ("gauss-seidel", "jacobi")
+STEPPINGS = ("auto", "python")
 WARNING = 1  # fmi2Warning: a status above it is a failure
 
 
@@ -170,7 +172,13 @@ class FmiComponent:
         in_values_at, sources = in_values.ctypes.data, wiring.sources
         out_refs = _references(self.instance, wiring.outputs)  # live first: a prefix reads them
         out_refs_at, outputs_at = ctypes.addressof(out_refs), bus.ctypes.data + wiring.live_first * bus.itemsize
-        self._keep = (in_refs, in_values, out_refs, set_real, get_real, do_step, bus)
+        self._keep = (in_refs, in_values, out_refs, set_real, get_real, do_step, bus, sources)
+        # The same calls for the C stepper (stepping.py), which steps every FMU in one call.
+        address = lambda f: ctypes.cast(f, ctypes.c_void_p).value  # noqa: E731
+        self.calls = FmuCalls(component, address(slave.dll.fmi2SetReal), address(slave.dll.fmi2DoStep),
+                              address(slave.dll.fmi2GetReal), n_in, in_refs_at, sources.ctypes.data,
+                              in_values_at, out_refs_at, len(wiring.live), len(wiring.outputs),
+                              wiring.live_first)
 
         def advancing(n_read: int):
             """advance(source, t, h): set the inputs, step, read the first n_read outputs."""
@@ -335,6 +343,7 @@ class RunResult:
     # value the system description, the caller or a binding gave it (orchestrator/cosim/system.py),
     # read back from the component. run.json.
     parameters: dict[str, dict] = field(default_factory=dict)
+    stepping: str = ""  # how the FMUs were stepped (stepping.Stepping.describe())
 
     @property
     def real_time_factor(self) -> float:
@@ -359,7 +368,7 @@ def simulate(system: SystemDescription, fmu_paths: dict[str, Path] | None, *,
              mode: str = "fmi", scheme: str = "gauss-seidel",
              progress: Callable[[float], None] | None = None,
              instances: dict[str, FmiComponent] | None = None,
-             consistent_initialization: bool = True) -> RunResult:
+             consistent_initialization: bool = True, stepping: str = "auto") -> RunResult:
     """Run `system` for `duration` s at `step` s.
 
     fmu_paths: model name -> .fmu (mode "fmi"); ignored in mode "monolithic".
@@ -378,9 +387,14 @@ def simulate(system: SystemDescription, fmu_paths: dict[str, Path] | None, *,
     consistent_initialization: initialise every component with the initial outputs of its sources,
     loops included (docs/master.md, "Initialisation"); False: in order only, a component whose
     source comes later keeps its input start values (as fmpy's SSP master does; for comparisons).
+    stepping: "auto", FMUs through FMI stepped by one C call per step where the C stepper is
+    available (stepping.py; RunResult.stepping says which path was taken), or "python", each FMU's
+    calls made from Python (the same calls and numbers).
     """
     if scheme not in SCHEMES:
         raise ValueError(f"scheme = {scheme!r}: expected one of {SCHEMES}")
+    if stepping not in STEPPINGS:
+        raise ValueError(f"stepping = {stepping!r}: expected one of {STEPPINGS}")
     if mode not in ("fmi", "monolithic"):
         raise ValueError(f"mode = {mode!r}: expected 'fmi' or 'monolithic'")
     commands = commands or {}
@@ -408,7 +422,8 @@ def simulate(system: SystemDescription, fmu_paths: dict[str, Path] | None, *,
                                      else InProcessComponent(name, model))
         plan = RunPlan.of(system, components, commands, record, stop_conditions, n_steps=n_steps,
                           step=step, start_time=start_time, decimation=decimation,
-                          stop_on_nan=stop_on_nan, jacobi=scheme == "jacobi", progress=progress)
+                          stop_on_nan=stop_on_nan, jacobi=scheme == "jacobi", progress=progress,
+                          native_stepping=stepping == "auto")
         bus, recording = plan.bind(components)
         received = _initialize(plan, components, bus, given, consistent_initialization)
         outcome = _loop(plan, components, bus, recording)
@@ -442,6 +457,7 @@ class RunPlan:
     stop_on_nan: bool
     jacobi: bool  # every input sees its source at t (else Gauss-Seidel)
     progress: Callable[[float], None] | None
+    native_stepping: bool = True  # FMUs through FMI stepped by the C stepper where available (stepping.py)
 
     @classmethod
     def of(cls, system: SystemDescription, components: dict[str, Component], commands: dict,
@@ -575,6 +591,7 @@ class _Outcome:
     stop_time: float
     steps: int
     wall_time: float
+    stepping: str  # Stepping.describe() of the path the steps took
 
 
 def _loop(plan: RunPlan, components: dict[str, Component], bus: Bus,
@@ -584,10 +601,9 @@ def _loop(plan: RunPlan, components: dict[str, Component], bus: Bus,
     varying_commands = [(i, plan.command_functions[i]) for i in plan.varying_commands]
     checks = plan.checks
     # Bound after initialisation (an in-process component re-binds when it is reset).
-    advancing = [components[name].advance for name in plan.order]  # a step not recorded
-    advancing_recorded = [components[name].advance_recorded for name in plan.order]
+    step, stepping = _stepper(plan, components, bus)
     readers = [components[name].read_outputs for name in plan.order]
-    jacobi, stop_on_nan, progress = plan.jacobi, plan.stop_on_nan, plan.progress
+    stop_on_nan, progress = plan.stop_on_nan, plan.progress
     store = recording.store
 
     def store_off_grid(t: float) -> None:
@@ -609,10 +625,8 @@ def _loop(plan: RunPlan, components: dict[str, Component], bus: Bus,
             t = t0 + k * h
             for i, command in varying_commands:
                 bus[i] = command(t)
-            source = bus.copy() if jacobi else bus  # Jacobi: every input sees the values at t
             recorded = (k + 1) % decimation == 0
-            for advance in advancing_recorded if recorded else advancing:
-                advance(source, t, h)
+            step(t, h, recorded)
             t = t0 + (k + 1) * h
             if recorded:
                 store(t, bus)
@@ -638,7 +652,43 @@ def _loop(plan: RunPlan, components: dict[str, Component], bus: Bus,
         stop_reason, failed = f"interrupted at t = {t:.4f} s", True
     finally:
         interrupt.restore()
-    return _Outcome(stop_reason, failed, t, k + 1 if not failed else k, time.perf_counter() - wall_start)
+    return _Outcome(stop_reason, failed, t, k + 1 if not failed else k, time.perf_counter() - wall_start,
+                    stepping.describe())
+
+
+def _stepper(plan: RunPlan, components: dict[str, Component], bus: Bus
+             ) -> tuple[Callable[[float, float, bool], None], Stepping]:
+    """step(t, h, recorded): every component stepped once over [t, t + h] in order, its live
+    outputs (all of them when recorded) on the bus; and the path it takes. FMUs through FMI: one
+    call into the C stepper (stepping.py) where it is available, else each component's own calls
+    (the same FMI calls on the same values: bit-identical runs)."""
+    ordered = [components[name] for name in plan.order]
+    if not plan.native_stepping:
+        stepping = Stepping(False, "stepping = 'python' asked for")
+    elif not all(isinstance(c, FmiComponent) for c in ordered):
+        stepping = Stepping(False, "in-process components")
+    else:
+        stepping = stepper_library()[0]
+    if stepping.native:
+        native = SystemStepper([c.calls for c in ordered], bus, plan.jacobi)
+        step_all, system = native.step_all, native.address
+
+        def step(t: float, h: float, recorded: bool) -> None:
+            failed = step_all(system, t, h, recorded)
+            if failed >= 0:
+                ordered[failed // len(CALL_NAMES)]._failed(CALL_NAMES[failed % len(CALL_NAMES)])
+        step.keep = native  # the C structures live as long as the function
+        return step, stepping
+
+    advancing = [c.advance for c in ordered]  # a step not recorded: the live outputs read
+    advancing_recorded = [c.advance_recorded for c in ordered]
+    jacobi = plan.jacobi
+
+    def step(t: float, h: float, recorded: bool) -> None:
+        source = bus.copy() if jacobi else bus  # Jacobi: every input sees the values at t
+        for advance in advancing_recorded if recorded else advancing:
+            advance(source, t, h)
+    return step, stepping
 
 
 def _result(plan: RunPlan, components: dict[str, Component], recording: _Recording,
@@ -651,7 +701,7 @@ def _result(plan: RunPlan, components: dict[str, Component], recording: _Recordi
     return RunResult(recording.times[:rows].copy(),
                      {n: recording.data[:rows, j].copy() for j, n in enumerate(plan.signal_names)},
                      units, outcome.stop_reason, outcome.stop_time, outcome.failed, outcome.wall_time,
-                     outcome.steps, received)
+                     outcome.steps, received, outcome.stepping)
 
 
 

@@ -69,6 +69,7 @@ def write_run(folder: Path, result: RunResult, info: dict) -> Path:
         "steps": result.steps,
         "wall_time_s": result.wall_time,
         "real_time_factor": result.real_time_factor,
+        "stepping": result.stepping,  # the C stepper or the Python calls (orchestrator/cosim/stepping.py)
         "units": result.units,
         **info,
     }

@@ -1,0 +1,78 @@
+/* One co-simulation step of every FMU, called by the master's loop once per step
+ * (orchestrator/cosim/stepping.py compiles and loads this file; docs/master.md, "Stepping").
+ *
+ * For each FMU in the system's order: gather its inputs from the bus, fmi2SetReal them,
+ * fmi2DoStep over [t, t + h], fmi2GetReal its outputs into the bus. The same calls, in the same
+ * order, with the same values as the master's Python path makes through ctypes (one set of three
+ * per FMU); only the loop around them is C, so the two paths give bit-identical runs.
+ *
+ * Gauss-Seidel: inputs are gathered from the bus as the FMUs before have just written it.
+ * Jacobi: the bus is copied first and every input is gathered from the copy (the values at t).
+ *
+ * Only FMI 2.0 functions of the FMUs are called, through the pointers their host (fmpy) loaded:
+ * nothing here depends on how an FMU is built. No Python API: a plain C library.
+ */
+#include <stddef.h>
+#include <string.h>
+
+typedef int (*fmi2_set_or_get_real)(void *component, const unsigned int *refs, size_t n, double *values);
+typedef int (*fmi2_do_step)(void *component, double t, double h, int no_set_fmu_state_prior);
+
+#define FMI2_WARNING 1 /* a status above it is a failure */
+
+/* What the loop needs of one FMU; filled once per run by stepping.py (FmuCalls). */
+typedef struct {
+    void *component;
+    fmi2_set_or_get_real set_real;
+    fmi2_do_step do_step;
+    fmi2_set_or_get_real get_real;
+    size_t n_inputs;
+    const unsigned int *input_refs;
+    const ptrdiff_t *input_sources; /* bus position of each input's source */
+    double *input_values;           /* n_inputs doubles: the gathered inputs */
+    const unsigned int *output_refs;
+    size_t n_live;                  /* outputs read every step: a prefix of output_refs */
+    size_t n_outputs;               /* read on recorded steps: all of them */
+    ptrdiff_t output_first;         /* bus position of the first output */
+} f16sim_fmu_calls;
+
+/* The calls of an FMU, in the order they are made. */
+enum { CALL_SET_REAL = 0, CALL_DO_STEP = 1, CALL_GET_REAL = 2, CALLS_PER_FMU = 3 };
+
+/* The system: its FMUs in stepping order, the bus every output is read into, and a buffer of the
+ * bus's size for Jacobi's copy (stepping.py, SystemCalls). */
+typedef struct {
+    const f16sim_fmu_calls *fmus;
+    size_t n_fmus;
+    double *bus;
+    double *copy;
+    size_t bus_size;
+    int jacobi;
+} f16sim_system;
+
+/* Step every FMU over [t, t + h]; on a recorded step read all outputs, else the live ones.
+ * Returns -1 when every call returned fmi2OK or fmi2Warning, else CALLS_PER_FMU * k + call of the
+ * first call that failed (the FMUs after it are not stepped). */
+int f16sim_step_all(const f16sim_system *s, double t, double h, int recorded)
+{
+    const double *source = s->bus;
+    if (s->jacobi) {
+        memcpy(s->copy, s->bus, s->bus_size * sizeof(double));
+        source = s->copy;
+    }
+    for (size_t k = 0; k < s->n_fmus; k++) {
+        const f16sim_fmu_calls *f = &s->fmus[k];
+        if (f->n_inputs) {
+            for (size_t i = 0; i < f->n_inputs; i++)
+                f->input_values[i] = source[f->input_sources[i]];
+            if (f->set_real(f->component, f->input_refs, f->n_inputs, f->input_values) > FMI2_WARNING)
+                return (int)(CALLS_PER_FMU * k + CALL_SET_REAL);
+        }
+        if (f->do_step(f->component, t, h, 1) > FMI2_WARNING)
+            return (int)(CALLS_PER_FMU * k + CALL_DO_STEP);
+        size_t n_read = recorded ? f->n_outputs : f->n_live;
+        if (n_read && f->get_real(f->component, f->output_refs, n_read, s->bus + f->output_first) > FMI2_WARNING)
+            return (int)(CALLS_PER_FMU * k + CALL_GET_REAL);
+    }
+    return -1;
+}
