@@ -59,6 +59,12 @@ KERNEL_MODULES: dict[str, tuple[str, ...]] = {
     "controller": (),  # a few gains and sums per step: not worth a compiler
 }
 
+# Modules outside fmus/ compiled by the same rules for in-process use only (paths relative to the
+# f16sim package, the parent of fmus/): the monolithic master's per-step loop over the facades.
+IN_PROCESS_MODULES: dict[str, str] = {
+    "orchestrator.cosim.in_process_stepping": "orchestrator/cosim/in_process_stepping.py",
+}
+
 # Python semantics kept: language level 3, Python division (ZeroDivisionError, float results),
 # bounds and wrap-around checks as in Python; `binding` keeps functions introspectable and picklable.
 CYTHON_DIRECTIVES = ("language_level=3", "binding=True", "embedsignature=True")
@@ -264,6 +270,8 @@ def use_in_process(choice: str | None = None) -> Kernels:
     parent = __name__.rpartition(".")[0]  # f16sim.fmus
     relatives = sorted({r for modules in KERNEL_MODULES.values() for r in modules})
     sources = {f"{parent}.{r[:-3].replace('/', '.')}": FMUS_DIR / r for r in relatives}
+    root = parent.rpartition(".")[0]  # f16sim
+    sources.update({f"{root}.{name}": FMUS_DIR.parent / path for name, path in IN_PROCESS_MODULES.items()})
     missing = [name for name, source in sources.items() if not _cached_path(name, source).is_file()]
     if missing:  # a pause of half a minute on a 2-core machine deserves a word
         print(f"f16sim: compiling {len(missing)} physics kernel modules (once per source version; "

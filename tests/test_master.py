@@ -46,6 +46,8 @@ def test_fmi_cosimulation_equals_the_in_process_models_bit_for_bit(fmu_paths, sc
     sc.scheme = scheme
     fmi, mono = fly(sc, fmu_paths, "fmi"), fly(sc, fmu_paths, "monolithic")
     assert fmi.stop_reason == mono.stop_reason == "completed"
+    loop = "Python" if kernels.in_process().kind == kernels.PLAIN else "compiled"
+    assert mono.stepping == f"in-process, {loop} step loop"  # in_process_stepping.step_all
     assert fmi.signals.keys() == mono.signals.keys() and len(fmi.time) == 301
     for name in fmi.signals:
         assert np.array_equal(fmi.signals[name], mono.signals[name]), name
@@ -58,10 +60,14 @@ def test_fmi_cosimulation_equals_the_in_process_models_bit_for_bit(fmu_paths, sc
 def test_the_c_stepper_makes_the_runs_of_the_per_fmu_python_calls_bit_for_bit(fmu_paths, scheme):
     """stepping.py: one C call per step makes the FMI calls the Python path makes (set, step, get
     per FMU, in order), on the same values: every recorded value is equal, and each run says which
-    path it took. With F16SIM_KERNELS=plain both take the Python path, and say so."""
+    path it took. With F16SIM_KERNELS=plain both take the Python path, and say so. In-process
+    facades stepped one by one give the same run again."""
     sc = short("elevator-doublet-turbulence", 2.0)
     sc.scheme = scheme
     native, python = fly(sc, fmu_paths, "fmi"), fly(sc, fmu_paths, "fmi", stepping="python")
+    # In-process, the facades stepped one call each instead of all in one: the same run too.
+    one_by_one = fly(sc, fmu_paths, "monolithic", stepping="python")
+    assert one_by_one.stepping == "Python per-FMU calls (stepping = 'python' asked for)"
     assert python.stepping == "Python per-FMU calls (stepping = 'python' asked for)"
     if kernels.requested() == kernels.PLAIN:
         assert native.stepping == "Python per-FMU calls (F16SIM_KERNELS=plain)"
@@ -70,6 +76,7 @@ def test_the_c_stepper_makes_the_runs_of_the_per_fmu_python_calls_bit_for_bit(fm
     assert native.stop_reason == python.stop_reason == "completed" and len(native.time) == 201
     for name in native.signals:
         assert np.array_equal(native.signals[name], python.signals[name]), name
+        assert np.array_equal(native.signals[name], one_by_one.signals[name]), name
     assert np.ptp(native.signals["Environment.turbulence_w"]) > 0.1
 
 

@@ -32,12 +32,16 @@ from typing import Callable, NoReturn, Protocol
 import numpy as np
 
 from ...fmus.registry import facade_class
+from . import in_process_stepping  # after fmus: compiled where the kernels are (fmus/kernels.py)
 from .stepping import CALL_NAMES, FmuCalls, Stepping, SystemStepper, library as stepper_library
 from .system import COMMANDS, BindingError, Connection, SystemDescription, bound_parameters
 
 SCHEMES = ("gauss-seidel", "jacobi")
 STEPPINGS = ("auto", "python")
 WARNING = 1  # fmi2Warning: a status above it is a failure
+step_all = in_process_stepping.step_all
+IN_PROCESS_STEPPING = ("Python step loop" if in_process_stepping.__file__.endswith(".py")
+                       else "compiled step loop")
 
 
 class StepFailure(RuntimeError):
@@ -282,25 +286,19 @@ class InProcessComponent:
     def bind(self, wiring: Wiring, bus: list) -> None:
         self._binding = (wiring, bus)
         s = self.slave
-        attributes = vars(s)  # the facade's variables (SuiteSlave: plain instance attributes)
-        inputs = wiring.inputs
-        gather = _getter(itemgetter, wiring.sources.tolist())
-        do_step, log = s.do_step, s.log_queue
+        first = wiring.live_first
+        live = (wiring.live, tuple(range(first, first + len(wiring.live))))
+        outputs = (wiring.outputs, tuple(range(first, first + len(wiring.outputs))))
+        # What in_process_stepping.step_all needs of this component (its docstring).
+        self.entry = (s, vars(s), s.log_queue, wiring.inputs, tuple(wiring.sources.tolist()), live, outputs)
+        alone = (self.entry,)
 
-        def advancing(names: tuple[str, ...]):
-            """advance(source, t, h): set the inputs, step, write `names` (a prefix of the
-            outputs) into the bus."""
-            read, span = _getter(attrgetter, names), slice(wiring.live_first, wiring.live_first + len(names))
-
+        def advancing(recorded: bool):
+            """advance(source, t, h): set the inputs, step, write the live outputs (all of them
+            when recorded) into the bus."""
             def advance(source: list, t: float, h: float) -> None:
-                if inputs:
-                    attributes.update(zip(inputs, gather(source)))
-                if not do_step(t, h):
-                    self._raise_logged_error()
-                    raise StepFailure(self.name, "step refused")
-                log.clear()
-                if read is not None:
-                    bus[span] = read(s)
+                if step_all(alone, source, bus, t, h, recorded) >= 0:
+                    self.refused()
             return advance
 
         read_all = _getter(attrgetter, wiring.outputs)
@@ -310,9 +308,14 @@ class InProcessComponent:
             if read_all is not None:
                 bus[all_span] = read_all(s)
 
-        self.advance = advancing(wiring.live)
-        self.advance_recorded = advancing(wiring.outputs)
+        self.advance = advancing(False)
+        self.advance_recorded = advancing(True)
         self.read_outputs = read_outputs
+
+    def refused(self) -> NoReturn:
+        """The facade refused a step: its logged error as a StepFailure."""
+        self._raise_logged_error()
+        raise StepFailure(self.name, "step refused")
 
     def close(self) -> None:
         pass
@@ -591,7 +594,7 @@ class _Outcome:
     stop_time: float
     steps: int
     wall_time: float
-    stepping: str  # Stepping.describe() of the path the steps took
+    stepping: str  # the path the steps took, in words (_stepper)
 
 
 def _loop(plan: RunPlan, components: dict[str, Component], bus: Bus,
@@ -653,36 +656,52 @@ def _loop(plan: RunPlan, components: dict[str, Component], bus: Bus,
     finally:
         interrupt.restore()
     return _Outcome(stop_reason, failed, t, k + 1 if not failed else k, time.perf_counter() - wall_start,
-                    stepping.describe())
+                    stepping)
 
 
 def _stepper(plan: RunPlan, components: dict[str, Component], bus: Bus
-             ) -> tuple[Callable[[float, float, bool], None], Stepping]:
+             ) -> tuple[Callable[[float, float, bool], None], str]:
     """step(t, h, recorded): every component stepped once over [t, t + h] in order, its live
-    outputs (all of them when recorded) on the bus; and the path it takes. FMUs through FMI: one
-    call into the C stepper (stepping.py) where it is available, else each component's own calls
-    (the same FMI calls on the same values: bit-identical runs)."""
+    outputs (all of them when recorded) on the bus; and what path it takes, in words. FMUs through
+    FMI: one call into the C stepper (stepping.py) where it is available, else each component's
+    own calls (the same FMI calls on the same values: bit-identical runs). In-process: one call of
+    in_process_stepping.step_all for all facades, or one per facade."""
     ordered = [components[name] for name in plan.order]
-    if not plan.native_stepping:
-        stepping = Stepping(False, "stepping = 'python' asked for")
-    elif not all(isinstance(c, FmiComponent) for c in ordered):
-        stepping = Stepping(False, "in-process components")
-    else:
-        stepping = stepper_library()[0]
-    if stepping.native:
-        native = SystemStepper([c.calls for c in ordered], bus, plan.jacobi)
-        step_all, system = native.step_all, native.address
+    jacobi = plan.jacobi
+    in_process = all(isinstance(c, InProcessComponent) for c in ordered)
+    if plan.native_stepping and in_process:
+        entries = tuple(c.entry for c in ordered)
 
         def step(t: float, h: float, recorded: bool) -> None:
-            failed = step_all(system, t, h, recorded)
+            source = bus.copy() if jacobi else bus  # Jacobi: every input sees the values at t
+            failed = step_all(entries, source, bus, t, h, recorded)
+            if failed >= 0:
+                ordered[failed].refused()
+        return step, f"in-process, {IN_PROCESS_STEPPING}"
+    stepping = (Stepping(False, "stepping = 'python' asked for") if not plan.native_stepping
+                else Stepping(False, "in-process") if in_process else stepper_library()[0])
+    if stepping.native:
+        native = SystemStepper([c.calls for c in ordered], bus, plan.jacobi)
+        native_step, system = native.step_all, native.address
+
+        def step(t: float, h: float, recorded: bool) -> None:
+            failed = native_step(system, t, h, recorded)
             if failed >= 0:
                 ordered[failed // len(CALL_NAMES)]._failed(CALL_NAMES[failed % len(CALL_NAMES)])
         step.keep = native  # the C structures live as long as the function
-        return step, stepping
+        return step, stepping.describe()
 
     advancing = [c.advance for c in ordered]  # a step not recorded: the live outputs read
     advancing_recorded = [c.advance_recorded for c in ordered]
-    jacobi = plan.jacobi
+
+    def step(t: float, h: float, recorded: bool) -> None:
+        source = bus.copy() if jacobi else bus  # Jacobi: every input sees the values at t
+        for advance in advancing_recorded if recorded else advancing:
+            advance(source, t, h)
+    return step, stepping.describe()
+
+    advancing = [c.advance for c in ordered]  # a step not recorded: the live outputs read
+    advancing_recorded = [c.advance_recorded for c in ordered]
 
     def step(t: float, h: float, recorded: bool) -> None:
         source = bus.copy() if jacobi else bus  # Jacobi: every input sees the values at t

@@ -1,0 +1,36 @@
+"""One step of in-process components: the facades' inputs set, their steps, their outputs read.
+
+The in-process twin of stepper.c (which makes the FMI calls of a step from C): the master's
+`monolithic` mode steps every facade through `step_all` once per step. Each input is set as the
+f16sim export library sets it for an fmi2SetReal (a plain attribute of the facade, a Python
+float), the step is the facade's `do_step` (the one fmi2DoStep calls), and each output is read
+from the facade's attribute into the bus as fmi2GetReal reads it: the same values, so a run is
+bit-identical to the same FMUs through FMI (tests/test_master.py).
+
+This module is compiled with the physics kernels where they are (fmus/kernels.py,
+IN_PROCESS_MODULES; the same source, plain Python otherwise): its loops then run in C.
+"""
+from __future__ import annotations
+
+
+def step_all(components: tuple, source: list, bus: list, t: float, h: float, recorded: bool) -> int:
+    """Step each of `components` (in order) over [t, t + h]; return -1, or the index of the first
+    whose step was refused (the components after it are not stepped).
+
+    A component is the tuple (facade, namespace, log, input_names, input_sources, live, outputs):
+    its facade; the facade's instance dictionary (its variables); its log queue, emptied after
+    each step; its inputs and the position of each one's source in `source` (the bus, or Jacobi's
+    copy of it); and two (names, bus positions) pairs of its outputs: the live ones, read every
+    step, and all of them, read on a recorded step.
+    """
+    for k in range(len(components)):
+        facade, namespace, log, input_names, input_sources, live, outputs = components[k]
+        for i in range(len(input_names)):
+            namespace[input_names[i]] = source[input_sources[i]]
+        if not facade.do_step(t, h):
+            return k
+        log.clear()
+        names, positions = outputs if recorded else live
+        for i in range(len(names)):
+            bus[positions[i]] = namespace[names[i]]
+    return -1
