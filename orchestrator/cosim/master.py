@@ -700,15 +700,6 @@ def _stepper(plan: RunPlan, components: dict[str, Component], bus: Bus
             advance(source, t, h)
     return step, stepping.describe()
 
-    advancing = [c.advance for c in ordered]  # a step not recorded: the live outputs read
-    advancing_recorded = [c.advance_recorded for c in ordered]
-
-    def step(t: float, h: float, recorded: bool) -> None:
-        source = bus.copy() if jacobi else bus  # Jacobi: every input sees the values at t
-        for advance in advancing_recorded if recorded else advancing:
-            advance(source, t, h)
-    return step, stepping
-
 
 def _result(plan: RunPlan, components: dict[str, Component], recording: _Recording,
             outcome: _Outcome, received: dict[str, dict]) -> RunResult:
