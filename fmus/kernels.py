@@ -148,13 +148,19 @@ def declarations(source: Path) -> Path:
     return source.with_suffix(".pxd")
 
 
+def folder_declarations(source: Path) -> list[Path]:
+    """The declarations files beside `source`: its own and those of its neighbours, which it may
+    cimport (airframe/core.pxd cimports the load models of aircraft.pxd)."""
+    return sorted(source.parent.glob("*.pxd"))
+
+
 def _module_digest(module: str, source: Path) -> str:
     h = hashlib.sha256()
     h.update(f"{module}\n{build_key(COMPILED)}\n{' '.join(CYTHON_DIRECTIVES)}\n{sys.version}\n".encode())
     h.update(Path(__file__).read_bytes())  # the recipe (compiled_module) itself
     h.update(source.read_bytes() + b"\0")
-    if declarations(source).is_file():
-        h.update(declarations(source).read_bytes())
+    for pxd in folder_declarations(source):  # its own and those it may cimport
+        h.update(pxd.name.encode() + b"\0" + pxd.read_bytes() + b"\0")
     return h.hexdigest()[:20]
 
 
@@ -183,8 +189,8 @@ def compiled_module(module: str, source: Path, cache: Path | None = None) -> Pat
             if package != Path("."):
                 (stage / package / "__init__.py").touch()
         shutil.copyfile(source, python_file)
-        if declarations(source).is_file():
-            shutil.copyfile(declarations(source), declarations(python_file))
+        for pxd in folder_declarations(source):
+            shutil.copyfile(pxd, python_file.with_name(pxd.name))
         commands = [
             [sys.executable, "-m", "cython", "-3", "--module-name", module,
              *(f"-X{d}" for d in CYTHON_DIRECTIVES), str(python_file), "-o", str(c_file)],

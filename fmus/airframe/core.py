@@ -37,7 +37,7 @@ x_N, y_E, z_D, u, v, w) are outputs computed from the 13 integrated states (`Air
 from __future__ import annotations
 
 import math
-from math import asin, atan2, sqrt
+import math as libm  # the C library's math functions; C calls where compiled (core.pxd)
 from dataclasses import dataclass, fields
 from typing import Sequence
 
@@ -63,7 +63,6 @@ SEA_LEVEL_DENSITY = 1.225  # kg/m^3
 SEA_LEVEL_SPEED_OF_SOUND = 340.294  # m/s
 DEFAULT_INPUTS: tuple[float, ...] = (0.0,) * 15 + (SEA_LEVEL_DENSITY, SEA_LEVEL_SPEED_OF_SOUND, 0.0)
 _DENSITY, _SPEED_OF_SOUND = INPUT_NAMES.index("density"), INPUT_NAMES.index("speed_of_sound")
-_THROTTLE = INPUT_NAMES.index("throttle")
 
 
 @dataclass(frozen=True)
@@ -126,7 +125,7 @@ def quaternion_from_euler(phi: float, theta: float, psi: float) -> tuple[float, 
 
 def euler_321(c11: float, c12: float, c13: float, c23: float, c33: float) -> tuple[float, float, float]:
     """(roll, pitch, yaw) of a matrix R1(roll) R2(pitch) R3(yaw) from its elements (rad)."""
-    return atan2(c23, c33), -asin(max(-1.0, min(1.0, c13))), atan2(c12, c11)
+    return libm.atan2(c23, c33), -libm.asin(max(-1.0, min(1.0, c13))), libm.atan2(c12, c11)
 
 
 def euler_rates(p: float, q: float, r: float, phi: float, theta: float) -> tuple[float, float, float]:
@@ -154,9 +153,12 @@ def thrust_loads(ac: Aircraft, thrust: float, nozzle_yaw: float, nozzle_pitch: f
 
 
 # -- integration -------------------------------------------------------------------------------------
-def _advanced(x: Sequence[float], h: float, d: Sequence[float]) -> tuple[float, ...]:
+# The 13 states and their derivatives travel as tuples (u, v, w, p, q, r, q0, q1, q2, q3, x_N, y_E,
+# z_D): C structs of 13 doubles where compiled (core.pxd, `State`; it also declares the argument
+# and result types of the functions and methods below), so an RK4 step builds no Python object.
+def _advanced(x, h: float, d):
     """The RK4 stage state x + h d (13 values). Written out element by element: twice as fast as a
-    list comprehension, and RK4 forms three of these per step."""
+    list comprehension in plain Python, and C arithmetic on the struct where compiled."""
     u: float; v: float; w: float; p: float; q: float; r: float  # noqa: E702
     q0: float; q1: float; q2: float; q3: float; x_n: float; y_e: float; z_d: float  # noqa: E702
     du: float; dv: float; dw: float; dp: float; dq: float; dr: float  # noqa: E702
@@ -166,6 +168,19 @@ def _advanced(x: Sequence[float], h: float, d: Sequence[float]) -> tuple[float, 
     return (u + h * du, v + h * dv, w + h * dw, p + h * dp, q + h * dq, r + h * dr,
             q0 + h * dq0, q1 + h * dq1, q2 + h * dq2, q3 + h * dq3,
             x_n + h * dx_n, y_e + h * dy_e, z_d + h * dz_d)
+
+
+def _rk4_step(x, k1, k2, k3, k4, dt: float):
+    """The classic RK4 step x + dt/6 (k1 + 2 (k2 + k3) + k4) from the four stage derivatives, in
+    that order of operations (x + h d with h = 1 is exactly x + d), the quaternion renormalised:
+    RK4 keeps |q| = 1 only to its truncation error."""
+    slope = _advanced(_advanced(k1, 2.0, _advanced(k2, 1.0, k3)), 1.0, k4)
+    u: float; v: float; w: float; p: float; q: float; r: float  # noqa: E702
+    q0: float; q1: float; q2: float; q3: float; x_n: float; y_e: float; z_d: float  # noqa: E702
+    norm: float
+    u, v, w, p, q, r, q0, q1, q2, q3, x_n, y_e, z_d = _advanced(x, dt / 6.0, slope)
+    norm = libm.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
+    return u, v, w, p, q, r, q0 / norm, q1 / norm, q2 / norm, q3 / norm, x_n, y_e, z_d
 
 
 # -- the model ---------------------------------------------------------------------------------------
@@ -202,11 +217,14 @@ class AirframeModel:
     gust rates p, q, r; steady wind in NED; air density; speed of sound; throttle (0..1).
 
     aircraft: an `Aircraft` (aircraft.py), or an `AircraftData`, which is the document's data set.
+    `state` (13 values, module docstring) and `time` (s) may be read and set.
 
-    Speed: the derivative is evaluated 4 times per 1 ms step, so `_evaluate` is written as one
-    function on float locals: the mass constants come from one tuple unpacked per call (not ~15
-    attribute look-ups), everything held over the step (thrust direction, disturbances) is computed
-    once per step in `set_inputs`, and the loads are one call each to the aircraft's two functions.
+    Speed: the derivative is evaluated 4 times per 1 ms step. Where compiled (core.pxd) this class
+    is an extension type: the state, the inputs held over the step and the mass constants are C
+    structs (here: tuples, unpacked in one go), the derivative and the RK4 stages C functions, and
+    the aircraft's load models C-level methods (aircraft.pxd), so an RK4 step makes no Python call.
+    Everything held over the step (thrust direction, disturbances) is computed once per step in
+    `set_inputs`.
     """
 
     def __init__(self, aircraft: Aircraft | AircraftData = F16_DOCUMENT,
@@ -220,29 +238,33 @@ class AirframeModel:
         self.gravity = declared(AirframeSettings, "gravity").check(ParameterError, "gravity", gravity)
         self.max_internal_step = declared(AirframeSettings, "max_internal_step").check(
             ParameterError, "max_internal_step", max_internal_step)
-        self._constants = self._unpacked_constants()
-        self.state: list[float] = initial.state()
+        ac = self.aircraft
+        self._aerodynamics, self._engine = ac.aerodynamics, ac.engine
+        # Mass data and J^-1 for J = [[Ixx, 0, -Ixz], [0, Iyy, 0], [-Ixz, 0, Izz]], gravity.
+        delta = ac.Ixx * ac.Izz - ac.Ixz * ac.Ixz
+        self._mass_data = (ac.mass, ac.Ixx, ac.Iyy, ac.Izz, ac.Ixz,
+                           ac.Izz / delta, 1.0 / ac.Iyy, ac.Ixz / delta, ac.Ixx / delta, self.gravity)
+        self.state = initial.state()
         self.time = 0.0
-        self._nozzle = None  # (nozzle_yaw, nozzle_pitch) of _thrust_per_newton
-        self._thrust_per_newton: tuple[float, ...] = ()
+        # The nozzle angles (dy, dz) of _thrust_per_newton; NaN: none yet.
+        self._nozzle_yaw, self._nozzle_pitch = math.nan, math.nan
         self.set_inputs(inputs)
 
-    def _unpacked_constants(self) -> tuple:
-        """Everything `_evaluate` needs from the parameters, in its unpacking order: the two load
-        functions, mass data and J^-1 for J = [[Ixx, 0, -Ixz], [0, Iyy, 0], [-Ixz, 0, Izz]], gravity."""
-        ac = self.aircraft
-        delta = ac.Ixx * ac.Izz - ac.Ixz * ac.Ixz
-        return (ac.aerodynamics, ac.engine, ac.mass, ac.Ixx, ac.Iyy, ac.Izz, ac.Ixz,
-                ac.Izz / delta, 1.0 / ac.Iyy, ac.Ixz / delta, ac.Ixx / delta, self.gravity)
+    # Pickling and deep copies (FMU state serialisation): the model is rebuilt from its parameters
+    # (the aircraft pickles as its recipe) with its inputs, then given its state and time; every
+    # other field follows from these exactly.
+    def __reduce__(self):
+        return (_restored_model, (self.aircraft, self.initial, self.gravity, self.inputs,
+                                  self.max_internal_step, self.state, self.time))
 
-    # Pickling (FMU state serialisation): the aircraft pickles as its recipe, and the unpacked
-    # constants, which hold its load functions (closures), are rebuilt from it.
-    def __getstate__(self) -> dict:
-        return {k: v for k, v in vars(self).items() if k != "_constants"}
+    @property
+    def state(self) -> list[float]:
+        """The 13 integrated states (module docstring; SI): a new list, assign to set them."""
+        return list(self._state)
 
-    def __setstate__(self, state: dict) -> None:
-        vars(self).update(state)
-        self._constants = self._unpacked_constants()
+    @state.setter
+    def state(self, x: Sequence[float]) -> None:
+        self._state = _state_tuple(x)
 
     # -- inputs ---------------------------------------------------------------------------------------
     def set_inputs(self, inputs: Sequence[float]) -> None:
@@ -253,36 +275,37 @@ class AirframeModel:
         if not math.isfinite(sum(values)):  # NaN or inf somewhere (one sum is cheaper than 17 checks)
             for name, value in zip(INPUT_NAMES, values):
                 check_finite(InputError, name, value, "any finite value")
+        da: float; de: float; dr: float; dy: float; dz: float; thrust: float  # noqa: E702
+        tu: float; tv: float; tw: float; pg: float; qg: float; rg: float  # noqa: E702
+        wn: float; we: float; wd: float; rho: float; speed_of_sound: float; throttle: float  # noqa: E702
+        (da, de, dr, dy, dz, thrust, tu, tv, tw, pg, qg, rg, wn, we, wd,
+         rho, speed_of_sound, throttle) = values
         # All finite now: the hard ranges are one comparison each (the checks give the message).
-        if not (values[_DENSITY] >= 0.0 and values[_SPEED_OF_SOUND] > 0.0
-                and 0.0 <= values[_THROTTLE] <= 1.0):
-            check_range(InputError, "density", values[_DENSITY], 0.0, math.inf, "kg/m3",
-                        high_open=True)
-            check_range(InputError, "speed_of_sound", values[_SPEED_OF_SOUND], 0.0, math.inf, "m/s",
+        if not (rho >= 0.0 and speed_of_sound > 0.0 and 0.0 <= throttle <= 1.0):
+            check_range(InputError, "density", rho, 0.0, math.inf, "kg/m3", high_open=True)
+            check_range(InputError, "speed_of_sound", speed_of_sound, 0.0, math.inf, "m/s",
                         low_open=True, high_open=True)
-            check_range(InputError, "throttle", values[_THROTTLE], 0.0, 1.0, "1")
+            check_range(InputError, "throttle", throttle, 0.0, 1.0, "1")
         self.inputs = values
-        da, de, dr, dy, dz, thrust = values[:6]
         # Constant over the step, computed once: the thrust force and moment per newton of T_E
         # (eqs 74-79: direction, nozzle loss, lever arm; again only when the nozzle moved), the
         # disturbances, the atmosphere.
-        nozzle = (dy, dz)
-        if nozzle != self._nozzle:
+        if dy != self._nozzle_yaw or dz != self._nozzle_pitch:
             self._thrust_per_newton = thrust_loads(self.aircraft, 1.0, dy, dz)
-            self._nozzle = nozzle
-        self._held = (da, de, dr, thrust, values[_THROTTLE]) + self._thrust_per_newton + values[6:17]
+            self._nozzle_yaw, self._nozzle_pitch = dy, dz
+        ex: float; ey: float; ez: float; emx: float; emy: float; emz: float  # noqa: E702
+        ex, ey, ez, emx, emy, emz = self._thrust_per_newton
+        self._held = (da, de, dr, thrust, throttle, ex, ey, ez, emx, emy, emz,
+                      tu, tv, tw, pg, qg, rg, wn, we, wd, rho, speed_of_sound)
 
     # -- dynamics -------------------------------------------------------------------------------------
     def derivative(self, x: Sequence[float]) -> list[float]:
         """d(state)/dt at state x (13 values, SI) with the held inputs."""
-        return list(self._evaluate(x))
+        return list(self._evaluate(_state_tuple(x)))
 
-    def _evaluate(self, x: Sequence[float], for_outputs: bool = False) -> tuple[float, ...]:
-        """d(state)/dt (13 values) at state x with the held inputs.
-
-        for_outputs=True stops after the loads and returns what `output_values` needs instead:
-        (C_bn row by row, V, alpha, beta, ca, sa, cb, sb, F_aero, M_aero, T_b, M_T).
-        """
+    def _loads(self, x):
+        """What the derivative and the outputs need at state x (13 values) with the held inputs:
+        (C_bn row by row, V, alpha, beta, ca, sa, cb, sb, F_aero, M_aero, T_b, M_T), 28 values."""
         # C doubles where compiled (module docstring); every other local follows from these.
         u: float; v: float; w: float; p: float; q: float; r: float  # noqa: E702
         q0: float; q1: float; q2: float; q3: float; z_d: float  # noqa: E702
@@ -290,14 +313,11 @@ class AirframeModel:
         ex: float; ey: float; ez: float; emx: float; emy: float; emz: float  # noqa: E702
         tu: float; tv: float; tw: float; pg: float; qg: float; rg: float  # noqa: E702
         wn: float; we: float; wd: float; rho: float; speed_of_sound: float  # noqa: E702
-        m: float; ixx: float; iyy: float; izz: float; ixz: float  # noqa: E702
-        i11: float; i22: float; i13: float; i33: float; g: float  # noqa: E702
         fx: float; fy: float; fz: float; roll: float; pitch: float; yaw: float; t_e: float  # noqa: E702
         ca: float; sa: float; cb: float; sb: float; beta: float  # noqa: E702
         u, v, w, p, q, r, q0, q1, q2, q3, _, _, z_d = x
         (da, de, dr, thrust, throttle, ex, ey, ez, emx, emy, emz,
          tu, tv, tw, pg, qg, rg, wn, we, wd, rho, speed_of_sound) = self._held
-        aerodynamics, engine, m, ixx, iyy, izz, ixz, i11, i22, i13, i33, g = self._constants
 
         # C_bn(q): NED vector -> body vector (Stevens & Lewis), row by row.
         a0, a1, a2, a3 = q0 * q0, q1 * q1, q2 * q2, q3 * q3
@@ -311,8 +331,8 @@ class AirframeModel:
         w_r = w - (tw + c31 * wn + c32 * we + c33 * wd)
         # V, alpha, beta (eqs 52-54); cos/sin of alpha and beta from the components (no trig calls).
         # At V = 0: alpha = beta = 0 (C_bw = I); along the y axis (u_r = w_r = 0): alpha = 0.
-        vxz = sqrt(u_r * u_r + w_r * w_r)
-        speed = sqrt(vxz * vxz + v_r * v_r)
+        vxz = libm.sqrt(u_r * u_r + w_r * w_r)
+        speed = libm.sqrt(vxz * vxz + v_r * v_r)
         if vxz > 0.0:
             ca, sa = u_r / vxz, w_r / vxz
         else:
@@ -320,21 +340,34 @@ class AirframeModel:
         if speed > 0.0:
             cb, sb = vxz / speed, v_r / speed
             # |sb| <= 1 holds in floating point (sqrt(fl(x^2)) = |x|); the clamp guards underflow.
-            beta = asin(sb) if -1.0 <= sb <= 1.0 else asin(max(-1.0, min(1.0, sb)))
+            beta = libm.asin(sb) if -1.0 <= sb <= 1.0 else libm.asin(max(-1.0, min(1.0, sb)))
         else:
             cb, sb, beta = 1.0, 0.0, 0.0
-        alpha = atan2(w_r, u_r)
+        alpha = libm.atan2(w_r, u_r)
 
         # Aerodynamic loads about the CG, body axes, with the air-relative rates of eqs 58-60.
-        fx, fy, fz, roll, pitch, yaw = aerodynamics(rho, speed, alpha, beta, ca, sa, cb, sb,
-                                                    p - pg, q - qg, r - rg, da, de, dr)
+        fx, fy, fz, roll, pitch, yaw = self._aerodynamics.loads(
+            rho, speed, alpha, beta, ca, sa, cb, sb, p - pg, q - qg, r - rg, da, de, dr)
         # Engine thrust T_E at the current altitude and Mach, along the held nozzle direction.
-        t_e = engine(thrust, throttle, -z_d, speed / speed_of_sound)
+        t_e = self._engine.thrust(thrust, throttle, -z_d, speed / speed_of_sound)
         tx, ty, tz, mtx, mty, mtz = t_e * ex, t_e * ey, t_e * ez, t_e * emx, t_e * emy, t_e * emz
-        if for_outputs:
-            return (c11, c12, c13, c21, c22, c23, c31, c32, c33, speed, alpha, beta, ca, sa, cb, sb,
-                    fx, fy, fz, roll, pitch, yaw, tx, ty, tz, mtx, mty, mtz)
+        return (c11, c12, c13, c21, c22, c23, c31, c32, c33, speed, alpha, beta, ca, sa, cb, sb,
+                fx, fy, fz, roll, pitch, yaw, tx, ty, tz, mtx, mty, mtz)
 
+    def _evaluate(self, x):
+        """d(state)/dt (13 values) at state x (13 values) with the held inputs."""
+        u: float; v: float; w: float; p: float; q: float; r: float  # noqa: E702
+        q0: float; q1: float; q2: float; q3: float  # noqa: E702
+        c11: float; c12: float; c13: float; c21: float; c22: float; c23: float  # noqa: E702
+        c31: float; c32: float; c33: float  # noqa: E702
+        fx: float; fy: float; fz: float; roll: float; pitch: float; yaw: float  # noqa: E702
+        tx: float; ty: float; tz: float; mtx: float; mty: float; mtz: float  # noqa: E702
+        m: float; ixx: float; iyy: float; izz: float; ixz: float  # noqa: E702
+        i11: float; i22: float; i13: float; i33: float; g: float  # noqa: E702
+        u, v, w, p, q, r, q0, q1, q2, q3, _, _, _ = x
+        (c11, c12, c13, c21, c22, c23, c31, c32, c33, _, _, _, _, _, _, _,
+         fx, fy, fz, roll, pitch, yaw, tx, ty, tz, mtx, mty, mtz) = self._loads(x)
+        m, ixx, iyy, izz, ixz, i11, i22, i13, i33, g = self._mass_data
         # Translation: (F_aero + T)/m + C_bn [0, 0, g] - omega x v
         du = (fx + tx) / m + g * c13 - (q * w - r * v)
         dv = (fy + ty) / m + g * c23 - (r * u - p * w)
@@ -358,34 +391,26 @@ class AirframeModel:
         """Advance by h seconds with `inputs` (INPUT_NAMES order) held; RK4 sub-steps <= max_internal_step."""
         self.set_inputs(inputs)
         n_sub = max(1, math.ceil(h / self.max_internal_step - 1e-9))
-        dt = h / n_sub
+        dt: float = h / n_sub
         for _ in range(n_sub):
             self._rk4(dt)
         self.time += h
 
     def _rk4(self, dt: float) -> None:
-        x = self.state
-        evaluate = self._evaluate
+        """One classic RK4 step of dt seconds (document section 11)."""
         half: float = 0.5 * dt
-        k1 = evaluate(x)
-        k2 = evaluate(_advanced(x, half, k1))
-        k3 = evaluate(_advanced(x, half, k2))
-        k4 = evaluate(_advanced(x, dt, k3))
-        sixth: float = dt / 6.0
-        a: float; b1: float; b2: float; b3: float; b4: float  # noqa: E702, F842 (C doubles for the loop below when compiled)
-        new = [a + sixth * (b1 + 2.0 * (b2 + b3) + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
-        q0: float; q1: float; q2: float; q3: float; norm: float  # noqa: E702
-        # Renormalise the quaternion: RK4 keeps |q| = 1 only to its truncation error.
-        q0, q1, q2, q3 = new[6:10]
-        norm = sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
-        new[6:10] = q0 / norm, q1 / norm, q2 / norm, q3 / norm
-        self.state = new
+        x = self._state
+        k1 = self._evaluate(x)
+        k2 = self._evaluate(_advanced(x, half, k1))
+        k3 = self._evaluate(_advanced(x, half, k2))
+        k4 = self._evaluate(_advanced(x, dt, k3))
+        self._state = _rk4_step(x, k1, k2, k3, k4, dt)
 
     # -- outputs --------------------------------------------------------------------------------------
     @property
     def below_ground(self) -> bool:
         """True when the altitude h = -z_D is below 0 (there is no ground model)."""
-        return self.state[12] > 0.0
+        return self._state[12] > 0.0
 
     def outputs(self) -> dict[str, float]:
         """Every output by name (OUTPUT_NAMES) at the current state and held inputs, SI units."""
@@ -396,15 +421,14 @@ class AirframeModel:
 
         A tuple, not a dict: the facade publishes it every step (`outputs` gives the names).
         """
-        x = self.state
         c11: float; c12: float; c13: float; c21: float; c22: float; c23: float  # noqa: E702
         c31: float; c32: float; c33: float; speed: float; ca: float; sa: float; cb: float  # noqa: E702
         sb: float; fx: float; fy: float; fz: float; tx: float; ty: float; tz: float  # noqa: E702
         u: float; v: float; w: float; z_d: float; rho: float; speed_of_sound: float  # noqa: E702
         m: float; g: float  # noqa: E702
         (c11, c12, c13, c21, c22, c23, c31, c32, c33, speed, alpha, beta, ca, sa, cb, sb,
-         fx, fy, fz, la, ma, na, tx, ty, tz, mtx, mty, mtz) = self._evaluate(x, True)  # for_outputs
-        u, v, w, p, q, r, q0, q1, q2, q3, x_n, y_e, z_d = x
+         fx, fy, fz, la, ma, na, tx, ty, tz, mtx, mty, mtz) = self._loads(self._state)
+        u, v, w, p, q, r, q0, q1, q2, q3, x_n, y_e, z_d = self._state
         rho, speed_of_sound = self.inputs[_DENSITY], self.inputs[_SPEED_OF_SOUND]
         # Lift, drag, side force: the aerodynamic force in wind axes, C_bw^T F_aero = [-D, Y, -L].
         drag = -(ca * cb * fx + sb * fy + sa * cb * fz)
@@ -434,6 +458,25 @@ class AirframeModel:
             lift, drag, side, fx, fy, fz, la, ma, na,
             tx, ty, tz, mtx, mty, mtz,
         )
+
+
+
+
+def _state_tuple(x: Sequence[float]) -> tuple:
+    """The 13 states as a tuple of floats; ValueError naming the count otherwise."""
+    values = tuple(map(float, x))
+    if len(values) != 13:
+        raise ValueError(f"{len(values)} state values given, 13 expected (u, v, w, p, q, r, q0..q3, "
+                         "x_N, y_E, z_D)")
+    return values
+
+
+def _restored_model(aircraft: Aircraft, initial: InitialCondition, gravity: float,
+                    inputs: tuple, max_internal_step: float, state: list, time: float) -> AirframeModel:
+    """An AirframeModel as `AirframeModel.__reduce__` recorded it (an unpickled FMU state)."""
+    model = AirframeModel(aircraft, initial, gravity, inputs, max_internal_step)
+    model.state, model.time = state, time
+    return model
 
 
 def document_scenario_commands(density: float, aircraft: AircraftData = F16_DOCUMENT,
