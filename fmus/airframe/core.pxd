@@ -25,7 +25,7 @@ cdef State _advanced(State x, double h, State d)
 cdef State _rk4_step(State x, State k1, State k2, State k3, State k4, double dt)
 
 cdef class AirframeModel:
-    cdef public object aircraft, initial, inputs
+    cdef public object aircraft, initial
     cdef public double gravity, max_internal_step, time
     cdef State _state
     # the inputs held over a step with the thrust per newton (set_inputs' order)

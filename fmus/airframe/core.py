@@ -62,7 +62,6 @@ INPUT_NAMES: tuple[str, ...] = (
 SEA_LEVEL_DENSITY = 1.225  # kg/m^3
 SEA_LEVEL_SPEED_OF_SOUND = 340.294  # m/s
 DEFAULT_INPUTS: tuple[float, ...] = (0.0,) * 15 + (SEA_LEVEL_DENSITY, SEA_LEVEL_SPEED_OF_SOUND, 0.0)
-_DENSITY, _SPEED_OF_SOUND = INPUT_NAMES.index("density"), INPUT_NAMES.index("speed_of_sound")
 
 
 @dataclass(frozen=True)
@@ -269,24 +268,25 @@ class AirframeModel:
     # -- inputs ---------------------------------------------------------------------------------------
     def set_inputs(self, inputs: Sequence[float]) -> None:
         """Check and hold the inputs (INPUT_NAMES order) until the next call."""
-        values = tuple(map(float, inputs))
-        if len(values) != len(INPUT_NAMES):
-            raise ValueError(f"{len(values)} inputs given, {len(INPUT_NAMES)} expected: {INPUT_NAMES}")
-        if not math.isfinite(sum(values)):  # NaN or inf somewhere (one sum is cheaper than 17 checks)
-            for name, value in zip(INPUT_NAMES, values):
-                check_finite(InputError, name, value, "any finite value")
+        if len(inputs) != len(INPUT_NAMES):
+            raise ValueError(f"{len(inputs)} inputs given, {len(INPUT_NAMES)} expected: {INPUT_NAMES}")
+        # C doubles where compiled: the unpacking converts each input as float() does.
         da: float; de: float; dr: float; dy: float; dz: float; thrust: float  # noqa: E702
         tu: float; tv: float; tw: float; pg: float; qg: float; rg: float  # noqa: E702
         wn: float; we: float; wd: float; rho: float; speed_of_sound: float; throttle: float  # noqa: E702
         (da, de, dr, dy, dz, thrust, tu, tv, tw, pg, qg, rg, wn, we, wd,
-         rho, speed_of_sound, throttle) = values
+         rho, speed_of_sound, throttle) = inputs
+        # NaN or inf somewhere: the sum is not finite (one sum is cheaper than 18 checks).
+        if not libm.isfinite(da + de + dr + dy + dz + thrust + tu + tv + tw + pg + qg + rg + wn + we
+                             + wd + rho + speed_of_sound + throttle):
+            for name, value in zip(INPUT_NAMES, inputs):
+                check_finite(InputError, name, value, "any finite value")
         # All finite now: the hard ranges are one comparison each (the checks give the message).
         if not (rho >= 0.0 and speed_of_sound > 0.0 and 0.0 <= throttle <= 1.0):
             check_range(InputError, "density", rho, 0.0, math.inf, "kg/m3", high_open=True)
             check_range(InputError, "speed_of_sound", speed_of_sound, 0.0, math.inf, "m/s",
                         low_open=True, high_open=True)
             check_range(InputError, "throttle", throttle, 0.0, 1.0, "1")
-        self.inputs = values
         # Constant over the step, computed once: the thrust force and moment per newton of T_E
         # (eqs 74-79: direction, nozzle loss, lever arm; again only when the nozzle moved), the
         # disturbances, the atmosphere.
@@ -297,6 +297,17 @@ class AirframeModel:
         ex, ey, ez, emx, emy, emz = self._thrust_per_newton
         self._held = (da, de, dr, thrust, throttle, ex, ey, ez, emx, emy, emz,
                       tu, tv, tw, pg, qg, rg, wn, we, wd, rho, speed_of_sound)
+
+    @property
+    def inputs(self) -> tuple[float, ...]:
+        """The inputs held (INPUT_NAMES order), as set by `set_inputs`."""
+        da: float; de: float; dr: float; thrust: float; throttle: float  # noqa: E702
+        tu: float; tv: float; tw: float; pg: float; qg: float; rg: float  # noqa: E702
+        wn: float; we: float; wd: float; rho: float; speed_of_sound: float  # noqa: E702
+        (da, de, dr, thrust, throttle, _, _, _, _, _, _,
+         tu, tv, tw, pg, qg, rg, wn, we, wd, rho, speed_of_sound) = self._held
+        return (da, de, dr, self._nozzle_yaw, self._nozzle_pitch, thrust, tu, tv, tw, pg, qg, rg,
+                wn, we, wd, rho, speed_of_sound, throttle)
 
     # -- dynamics -------------------------------------------------------------------------------------
     def derivative(self, x: Sequence[float]) -> list[float]:
@@ -429,7 +440,7 @@ class AirframeModel:
         (c11, c12, c13, c21, c22, c23, c31, c32, c33, speed, alpha, beta, ca, sa, cb, sb,
          fx, fy, fz, la, ma, na, tx, ty, tz, mtx, mty, mtz) = self._loads(self._state)
         u, v, w, p, q, r, q0, q1, q2, q3, x_n, y_e, z_d = self._state
-        rho, speed_of_sound = self.inputs[_DENSITY], self.inputs[_SPEED_OF_SOUND]
+        rho, speed_of_sound = self._held[20], self._held[21]  # (set_inputs' order)
         # Lift, drag, side force: the aerodynamic force in wind axes, C_bw^T F_aero = [-D, Y, -L].
         drag = -(ca * cb * fx + sb * fy + sa * cb * fz)
         side = -ca * sb * fx + cb * fy - sa * sb * fz
@@ -442,7 +453,7 @@ class AirframeModel:
         w33 = -sa * c13 + ca * c33
         mu, gamma, chi = euler_321(w11, w12, w13, w23, w33)
         phi, theta, psi = euler_321(c11, c12, c13, c23, c33)
-        m, g = self.aircraft.mass, self.gravity
+        m, g = self._mass_data[0], self._mass_data[9]  # mass, gravity
         f_x, f_y, f_z = (fx + tx) / m, (fy + ty) / m, (fz + tz) / m
         return (
             speed, alpha, beta, gamma, mu, chi,
@@ -458,8 +469,6 @@ class AirframeModel:
             lift, drag, side, fx, fy, fz, la, ma, na,
             tx, ty, tz, mtx, mty, mtz,
         )
-
-
 
 
 def _state_tuple(x: Sequence[float]) -> tuple:

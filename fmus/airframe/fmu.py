@@ -16,7 +16,7 @@ Variables:
 """
 from __future__ import annotations
 
-from operator import attrgetter
+from operator import itemgetter
 
 from pythonfmu.enums import Fmi2Status
 
@@ -104,8 +104,10 @@ OUTPUTS: dict[str, tuple[str, str]] = {
 assert tuple(OUTPUTS) == OUTPUT_NAMES and tuple(INPUTS) == INPUT_NAMES
 
 
-# The 18 input values (INPUT_NAMES order) of a facade, read in one C-level call per step.
-_input_values = attrgetter(*INPUT_NAMES)
+# The 18 input values (INPUT_NAMES order) of a facade, read in one C-level call per step from its
+# instance dictionary, where the FMI variables are (an attribute look-up would search the classes
+# of the facade first, for each name).
+_input_values = itemgetter(*INPUT_NAMES)
 
 
 class Airframe(SuiteSlave):
@@ -133,12 +135,12 @@ class Airframe(SuiteSlave):
     def initialize_model(self) -> None:
         setup = airframe_from_parameters({name: getattr(self, name) for name in PARAMETER_DEFAULTS})
         self._model = AirframeModel(setup.aircraft, setup.initial, setup.gravity,
-                                    _input_values(self), setup.max_internal_step)
+                                    _input_values(vars(self)), setup.max_internal_step)
         self._reported_below_ground = False
         self._publish(0.0)
 
     def step_model(self, current_time: float, step_size: float) -> None:
-        self._model.step(_input_values(self), step_size)
+        self._model.step(_input_values(vars(self)), step_size)
         self._publish(current_time + step_size)
 
     def _publish(self, time: float) -> None:
