@@ -38,6 +38,10 @@ cdef class AirframeModel:
     cdef double _nozzle_yaw, _nozzle_pitch
     cdef Aerodynamics _aerodynamics
     cdef Engine _engine
+    # called from Python (the facade, trim, linearisation) and from step as C methods
+    cpdef set_inputs(self, inputs)
+    @cython.locals(n_sub=Py_ssize_t)
+    cpdef step(self, inputs, double h)
     cdef LoadsAtState _loads(self, State x)
     cdef State _evaluate(self, State x)
     @cython.locals(x=State, k1=State, k2=State, k3=State, k4=State)

@@ -401,7 +401,7 @@ class AirframeModel:
     def step(self, inputs: Sequence[float], h: float) -> None:
         """Advance by h seconds with `inputs` (INPUT_NAMES order) held; RK4 sub-steps <= max_internal_step."""
         self.set_inputs(inputs)
-        n_sub = max(1, math.ceil(h / self.max_internal_step - 1e-9))
+        n_sub = max(1, int(libm.ceil(h / self.max_internal_step - 1e-9)))
         dt: float = h / n_sub
         for _ in range(n_sub):
             self._rk4(dt)
