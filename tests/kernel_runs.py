@@ -5,14 +5,16 @@
 tests/test_kernels.py runs this script on both paths, each in its own interpreter (the path is
 chosen at import), and compares the outputs bit for bit. The inputs reach every branch the
 kernels have: turbulence, wind and all six controls on the airframe (the document's data set and
-NASA's); altitude and airspeed changes and several noise blocks in the environment; sample-and-hold
-and noise blocks crossed every few steps in the IMU; rate limits, position stops and both delay
+NASA's, a model pickled and restored mid-run, the derivative at a state set from outside);
+altitude and airspeed changes and several noise blocks in the environment; sample-and-hold and
+noise blocks crossed every few steps in the IMU; rate limits, position stops and both delay
 models in the actuators; the facades' output publishing.
 """
 from __future__ import annotations
 
 import json
 import math
+import pickle
 import sys
 
 H = 1e-3
@@ -35,6 +37,12 @@ def airframe() -> list[float]:
             inputs[INPUT_NAMES.index("throttle")] = 0.5 + 0.3 * math.sin(2.0 * t)
             model.step(inputs, H if k % 7 else 2.5 * H)  # sub-stepped steps too
             values += model.output_values()
+            if k == steps // 2:  # an FMU state: the model pickled and restored (core.pxd's C fields)
+                model = pickle.loads(pickle.dumps(model))
+        # The derivative at a state set from outside (trim and linearisation do so), and the
+        # inputs and state read back.
+        model.state = [v * 1.01 for v in model.state]
+        values += model.derivative(model.state) + list(model.inputs) + model.state
     return values
 
 

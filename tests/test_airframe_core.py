@@ -3,7 +3,9 @@ the power theorem, the standard wind-axis equations, and the aerodynamic equatio
 out literally (numpy, divisions by V kept) in this file."""
 from __future__ import annotations
 
+import copy
 import math
+import pickle
 import re
 
 import numpy as np
@@ -18,6 +20,7 @@ from f16sim.fmus.airframe.core import (
     InitialCondition,
     document_scenario_commands,
 )
+from f16sim.fmus.airframe.nasa_f16 import nasa_f16_aircraft
 from f16sim.fmus.common.errors import InputError, ParameterError
 from flight_references import short_period_approximation
 
@@ -510,6 +513,49 @@ def test_bad_inputs_are_refused_by_name(name, value, message):
     with pytest.raises(InputError, match=re.escape(message)):
         model.step(inputs(**{name: value}), 1e-3)
     assert model.state == before  # nothing advanced
+
+
+@pytest.mark.parametrize("aircraft", ["document", "nasa_f16"])
+def test_a_pickled_or_deep_copied_model_continues_bit_for_bit(aircraft):
+    """An FMU state pickles and deep-copies the model (fmus/common/fmi_frame.py). A copy taken
+    mid-run, nozzle moved and disturbances on, must continue exactly as the original (no
+    tolerance: the same program on the same numbers), on the compiled path (an extension type
+    with C fields, core.pxd) as on the plain one."""
+    def inputs_at(k: int) -> list[float]:
+        return scenario_inputs(turbulence_w=0.5 * math.sin(k / 7), gust_q=0.01 * math.cos(k / 5),
+                               nozzle_pitch=0.001 * k, throttle=0.6)
+
+    model = AirframeModel(nasa_f16_aircraft() if aircraft == "nasa_f16" else AC, inputs=inputs_at(0))
+    for k in range(40):
+        model.step(inputs_at(k), 1e-3 if k % 3 else 2.5e-3)
+    copies = [pickle.loads(pickle.dumps(model)), copy.deepcopy(model)]
+    for other in copies:
+        assert type(other) is AirframeModel and other.aircraft.name == aircraft
+        assert (other.state, other.time, other.inputs) == (model.state, model.time, model.inputs)
+        assert other.output_values() == model.output_values()
+    at_copy = model.state
+    runs = []
+    for m in (model, *copies):
+        for k in range(40, 80):
+            m.step(inputs_at(k), 1e-3)
+        runs.append((m.state, m.time, m.output_values()))
+    assert runs[0] == runs[1] == runs[2]
+    assert max(abs(a - b) for a, b in zip(at_copy, model.state)) > 1e-3  # the continuation moved
+
+
+def test_state_and_inputs_read_back_as_set_and_wrong_lengths_are_refused():
+    model = AirframeModel()
+    state = [200.0, 1.0, 10.0, 0.1, 0.2, 0.3, 0.5, 0.5, 0.5, 0.5, 10.0, 20.0, -300.0]
+    model.state = state
+    assert model.state == state and model.derivative(state) == model.derivative(tuple(state))
+    held = scenario_inputs(nozzle_yaw=0.02, throttle=0.3, wind_east=4.0)
+    model.set_inputs(held)
+    assert model.inputs == tuple(held)
+    with pytest.raises(ValueError, match="12 state values given, 13 expected"):
+        model.state = state[:12]
+    with pytest.raises(ValueError, match="17 inputs given, 18 expected"):
+        model.set_inputs(held[:17])
+    assert model.state == state and model.inputs == tuple(held)  # nothing changed
 
 
 def test_output_set_holds_the_document_22_states():

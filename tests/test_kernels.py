@@ -58,6 +58,22 @@ def test_this_process_uses_the_path_asked_for():
     assert core.__file__.endswith(".so" if used.kind == kernels.COMPILED else ".py")
 
 
+def test_compiled_airframe_model_and_load_models_are_extension_types():
+    """core.pxd and aircraft.pxd took effect (a class left a Python class by a mismatch between a
+    .py and its .pxd would give the same numbers, only at several times the cost): the model and
+    the document's load models have no instance dictionary, their fields are C fields."""
+    if kernels.in_process().kind != kernels.COMPILED:
+        pytest.skip("the plain path: the classes are Python classes")
+    from f16sim.fmus.airframe.aircraft import LinearAerodynamics, ThrustInput
+    from f16sim.fmus.airframe.core import AirframeModel
+
+    model = AirframeModel()
+    assert type(model.aircraft.aerodynamics) is LinearAerodynamics
+    assert type(model.aircraft.engine) is ThrustInput
+    for instance in (model, model.aircraft.aerodynamics, model.aircraft.engine):
+        assert not hasattr(instance, "__dict__"), type(instance)
+
+
 def test_unknown_choice_is_refused_by_name(monkeypatch, capsys):
     monkeypatch.setenv(kernels.ENVIRONMENT_VARIABLE, "fast")
     with pytest.raises(kernels.KernelError, match="F16SIM_KERNELS = 'fast' .*allowed: auto, compiled, plain"):
