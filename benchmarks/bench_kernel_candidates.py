@@ -135,7 +135,7 @@ NUMBA = COMMON + textwrap.dedent('''
     model = AirframeModel(inputs=inputs_for(INPUT_NAMES, base, 0))  # for set_inputs and outputs
     names = ("CL0 CL_alpha CL_de CL_q CD0 CD_alpha2 CD_de CY_beta CY_da CY_dr CY_p CY_r Cl_beta Cl_da "
              "Cl_dr Cl_p Cl_r Cm0 Cm_alpha Cm_de Cm_q Cn_beta Cn_da Cn_dr Cn_p Cn_r").split()
-    constants = np.array([*model._constants[2:], ac.wing_area, ac.wing_span, ac.mean_chord,
+    constants = np.array([*model._mass_data, ac.wing_area, ac.wing_span, ac.mean_chord,
                           *(getattr(ac, n) for n in names)])
     x = np.array(model.state)
     rk4(x, np.array(model._held, dtype=float), constants, H)  # the JIT warm-up (or the cache load)

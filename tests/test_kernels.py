@@ -74,6 +74,20 @@ def test_compiled_airframe_model_and_load_models_are_extension_types():
         assert not hasattr(instance, "__dict__"), type(instance)
 
 
+def test_a_module_is_recompiled_when_a_declarations_file_beside_it_changes(tmp_path):
+    """airframe/core.pxd cimports airframe/aircraft.pxd: core's compiled module depends on it, so
+    its cache key must change with every .pxd of its folder (a stale core would read the load
+    models' fields at the wrong offsets)."""
+    source = tmp_path / "core.py"
+    source.write_text("X = 1.0\n")
+    neighbour = tmp_path / "aircraft.pxd"
+    neighbour.write_text("cdef class Aerodynamics:\n    pass\n")
+    before = kernels._module_digest("package.core", source)
+    neighbour.write_text("cdef class Aerodynamics:\n    cdef double span\n")
+    assert kernels._module_digest("package.core", source) != before
+    assert kernels.folder_declarations(source) == [neighbour]
+
+
 def test_unknown_choice_is_refused_by_name(monkeypatch, capsys):
     monkeypatch.setenv(kernels.ENVIRONMENT_VARIABLE, "fast")
     with pytest.raises(kernels.KernelError, match="F16SIM_KERNELS = 'fast' .*allowed: auto, compiled, plain"):

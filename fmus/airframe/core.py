@@ -28,8 +28,10 @@ reported (C_bw = I).
 Integration: classic RK4 at an internal step of at most 1 ms (document section 11), larger
 communication steps sub-stepped, inputs held over the step, quaternion renormalised after every
 internal step. Float arithmetic on scalars (on 3-vectors several times faster than numpy in
-Python); the `float` declarations of the hot functions make the locals C doubles where the module is
-compiled (fmus/kernels.py: same source, same numbers), and are mere annotations in plain Python.
+Python). Where the module is compiled (fmus/kernels.py: same source, same numbers) the `float`
+declarations of the hot functions make the locals C doubles, and core.pxd makes the model an
+extension type whose state and held inputs are C tuples and whose RK4 step calls no Python
+function (docs/kernels.md); in plain Python the declarations are mere annotations.
 
 The document's 22 "states" (V, alpha, beta, gamma, mu, chi, p, q, r, phi, theta, psi, q0..q3,
 x_N, y_E, z_D, u, v, w) are outputs computed from the 13 integrated states (`AirframeModel.outputs`).
