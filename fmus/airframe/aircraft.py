@@ -5,14 +5,14 @@ installation (thrust point and nozzle loss, for the vectored thrust of eqs 74-79
 models, each an object with one method (also callable as a function) and one job:
 
 - `aerodynamics.loads(rho, V, alpha, beta, ca, sa, cb, sb, p_r, q_r, r_r, da, de, dr)` (an
-  `Aerodynamics`) -> the aerodynamic
-  force (N) and moment about the CG (N m) in body axes (fx, fy, fz, l, m, n). rho in kg/m^3, V in
-  m/s, angles in rad (ca = cos alpha, ...: the caller has them), air-relative body rates in rad/s,
-  aileron/elevator/rudder in rad with the document's signs (positive aileron rolls right,
-  positive elevator and rudder are trailing edge down / left: nose down, nose left).
-- `engine.thrust(thrust, throttle, altitude, mach)` (an `Engine`) -> the engine thrust T_E (N) of eqs 74-76, from the
-  airframe's `thrust` input (N, the Actuators output) or its `throttle` input (0..1), the
-  geometric altitude (m) and the Mach number, whichever the data set uses.
+  `Aerodynamics`) -> the aerodynamic force (N) and moment about the CG (N m) in body axes (fx, fy,
+  fz, l, m, n). rho in kg/m^3, V in m/s, angles in rad (ca = cos alpha, ...: the caller has them),
+  air-relative body rates in rad/s, aileron/elevator/rudder in rad with the document's signs
+  (positive aileron rolls right, positive elevator and rudder are trailing edge down / left: nose
+  down, nose left).
+- `engine.thrust(thrust, throttle, altitude, mach)` (an `Engine`) -> the engine thrust T_E (N) of
+  eqs 74-76, from the airframe's `thrust` input (N, the Actuators output) or its `throttle` input
+  (0..1), the geometric altitude (m) and the Mach number, whichever the data set uses.
 
 Both are classes so that the compiled build (aircraft.pxd, fmus/kernels.py) calls them from the
 equations of motion as C-level methods on C doubles: an RK4 step makes no Python call.
