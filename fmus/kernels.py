@@ -142,15 +142,10 @@ def _default_cache() -> Path:
     return Path(tempfile.gettempdir()) / f"f16sim-kernels-{user}"
 
 
-def declarations(source: Path) -> Path:
-    """The module's Cython declarations (`core.pxd` beside `core.py`: C types of a class's fields),
-    read by the compiled build only; it may not exist."""
-    return source.with_suffix(".pxd")
-
-
 def folder_declarations(source: Path) -> list[Path]:
-    """The declarations files beside `source`: its own and those of its neighbours, which it may
-    cimport (airframe/core.pxd cimports the load models of aircraft.pxd)."""
+    """The Cython declarations files beside `source`, read by the compiled build only: its own
+    (`core.pxd` beside `core.py`: C types of a class's fields; it may not exist) and those of its
+    neighbours, which it may cimport (airframe/core.pxd cimports the load models of aircraft.pxd)."""
     return sorted(source.parent.glob("*.pxd"))
 
 
