@@ -130,44 +130,49 @@ def linear_model(p: ChannelParameters, delay_model: str) -> tuple[np.ndarray, np
     return a, b
 
 
+def variable_names(p: ChannelParameters) -> tuple[str, str, str]:
+    """The Actuators FMU's variables of a channel: its command input, position and rate outputs."""
+    return f"{p.name}_cmd", p.name, f"{p.name}_rate"
+
+
 class ActuatorChannel:
-    """One rate- and position-limited second-order actuator with a command delay (eq 18)."""
+    """One rate- and position-limited second-order actuator with a command delay (eq 18).
+
+    `position` (rad or N) and `rate` (rad/s or N/s) are the achieved values after the last step.
+    Where the module is compiled, the channel is an extension type (core.pxd): its state, limits
+    and step map are C doubles, and the system calls its step as a C function.
+    """
 
     def __init__(self, params: ChannelParameters, delay_model: str = PADE,
                  max_internal_step: float = MAX_INTERNAL_STEP):
         if delay_model not in DELAY_MODELS:
             raise ParameterError(f"delay_model = {delay_model!r} is not one of {DELAY_MODELS}")
         self.params = params.validate()
+        self.command_name, self.position_name, self.rate_name = variable_names(params)
         self.delay_model = delay_model
         self.max_internal_step = max_internal_step
+        # The limits and gain as plain floats, read every sub-step (C doubles where compiled).
+        self._low, self._high = params.position_min, params.position_max
+        self._gain, self._rate_limit = params.gain, params.rate_limit
         a, b = linear_model(params, delay_model)
         self._a, self._b = a, b
         self._acceleration = (*a[2].tolist(), float(b[2]))  # row of x'' = f(z, x, x', u)
         self._uses_delay_line = delay_model == TRANSPORT and params.delay > 0.0
-        self._maps: dict[float, list[list[float]]] = {}
+        self._maps: dict[float, tuple[tuple[float, ...], ...]] = {}
         self._delay_line: DelayLine | None = None
-        self._plan: tuple = (None,)  # (communication step, sub-steps, internal step, Ad) of the last step
+        self._step_size = math.nan  # the communication step the sub-steps below are planned for
         self.reset_to_command(0.0 if params.position_min <= 0.0 <= params.position_max
                               else params.position_min)
 
     # -- state -------------------------------------------------------------------------------------
-    @property
-    def position(self) -> float:
-        """Achieved position (rad or N)."""
-        return self._x[1]
-
-    @property
-    def rate(self) -> float:
-        """Achieved rate (rad/s or N/s)."""
-        return self._x[2]
-
     def reset_to_command(self, command: float) -> None:
         """Put the channel at rest where a constant `command` (after clipping) has brought it."""
         p = self.params
         self._check_command(command)
         u = min(max(command, p.position_min), p.position_max)
-        position = min(max(p.gain * u, p.position_min), p.position_max)
-        self._x = (u, position, 0.0)  # (delay state z, position x, rate x')
+        self._delay_state = u  # z (Pade) at rest: the input itself
+        self.position = min(max(p.gain * u, p.position_min), p.position_max)
+        self.rate = 0.0
         self._rest_input = u
         self._delay_line = None  # rebuilt at the first step, when the step size is known
 
@@ -179,18 +184,23 @@ class ActuatorChannel:
     # -- dynamics ------------------------------------------------------------------------------------
     def step(self, command: float, h: float) -> None:
         """Advance by `h` seconds with `command` held constant; sub-steps at most max_internal_step."""
-        if not math.isfinite(command):
+        if command - command != 0.0:  # NaN or +-inf (inf - inf is NaN): the check says which
             self._check_command(command)
-        p = self.params
-        low: float = p.position_min
-        high: float = p.position_max
-        u = min(max(command, low), high)
-        if h != self._plan[0]:
-            n_sub = max(1, math.ceil(h / self.max_internal_step - 1e-9))
-            self._plan = (h, n_sub, h / n_sub, self._discrete_map(h / n_sub))
-        _, n_sub, dt, ad = self._plan
-        for _ in range(n_sub):
-            self._substep(self._delayed(u, dt) if self._uses_delay_line else u, dt, ad)
+        u: float = min(max(command, self._low), self._high)
+        if h != self._step_size:
+            self._plan(h)
+        dt: float = self._substep_size
+        for _ in range(self._substeps):
+            self._substep(self._delayed(u, dt) if self._uses_delay_line else u, dt)
+
+    def _plan(self, h: float) -> None:
+        """Sub-steps of a communication step h: as few as keep each at most max_internal_step, and
+        the exact ZOH map of one of them."""
+        self._substeps = max(1, math.ceil(h / self.max_internal_step - 1e-9))
+        self._substep_size = h / self._substeps
+        ((self._a_zz, _, _), (self._a_xz, self._a_xx, self._a_xv),
+         (self._a_vz, self._a_vx, self._a_vv)) = self._discrete_map(self._substep_size)
+        self._step_size = h
 
     def _check_command(self, command: float) -> None:
         if not math.isfinite(command):
@@ -222,26 +232,26 @@ class ActuatorChannel:
             ad = self._maps[key] = tuple(map(tuple, zoh(self._a, self._b, key)[0].tolist()))
         return ad
 
-    def _substep(self, u: float, dt: float, ad) -> None:
-        """One internal step of dt with the held (delayed) input u; ad = Ad(dt).
+    def _substep(self, u: float, dt: float) -> None:
+        """One internal step of dt with the held (delayed) input u, by the map Ad(dt) of `_plan`.
 
         The `float` declarations make the locals C doubles where the module is compiled
         (fmus/kernels.py); in plain Python they are annotations only."""
-        z: float; x: float; v: float; a_zz: float; a_xz: float; a_xx: float; a_xv: float  # noqa: E702
-        a_vz: float; a_vx: float; a_vv: float; gain: float; limit: float; low: float  # noqa: E702
-        high: float; c_z: float; c_x: float; c_v: float; c_u: float  # noqa: E702
-        p = self.params
-        z, x, v = self._x
-        (a_zz, _, _), (a_xz, a_xx, a_xv), (a_vz, a_vx, a_vv) = ad
+        c_z: float; c_x: float; c_v: float; c_u: float  # noqa: E702
+        z: float = self._delay_state
+        x: float = self.position
+        v: float = self.rate
+        gain: float = self._gain
+        limit: float = self._rate_limit
         # Advance the deviation from the equilibrium of the held input (z = u, x = K u, x' = 0):
         # the same map as Ad s + Bd u, since Bd u = (I - Ad) s_eq, but a channel at rest stays
         # exactly at rest instead of drifting by rounding.
-        gain, limit, low, high = p.gain, p.rate_limit, p.position_min, p.position_max
-        x_eq = gain * u
-        dz, dx = z - u, x - x_eq
-        z_new = u + a_zz * dz
-        x_new = x_eq + a_xz * dz + a_xx * dx + a_xv * v
-        v_new = a_vz * dz + a_vx * dx + a_vv * v
+        x_eq: float = gain * u
+        dz: float = z - u
+        dx: float = x - x_eq
+        z_new: float = u + self._a_zz * dz
+        x_new: float = x_eq + self._a_xz * dz + self._a_xx * dx + self._a_xv * v
+        v_new: float = self._a_vz * dz + self._a_vx * dx + self._a_vv * v
         if abs(v) >= limit:
             # On the rate limit: stay there while the dynamics push further into it.
             c_z, c_x, c_v, c_u = self._acceleration
@@ -253,11 +263,11 @@ class ActuatorChannel:
             v_new = math.copysign(limit, v_new)
             x_new = x + min(max(x_new - x, -limit * dt), limit * dt)
         # Position stops: the position integrator saturates; reaching a stop ends the motion.
-        if x_new >= high:
-            x_new, v_new = high, 0.0
-        elif x_new <= low:
-            x_new, v_new = low, 0.0
-        self._x = (z_new, x_new, v_new)
+        if x_new >= self._high:
+            x_new, v_new = self._high, 0.0
+        elif x_new <= self._low:
+            x_new, v_new = self._low, 0.0
+        self._delay_state, self.position, self.rate = z_new, x_new, v_new
 
 
 class ActuatorSystem:
@@ -280,6 +290,22 @@ class ActuatorSystem:
         """Advance all channels by `h` s with the commands (SI) held constant."""
         for channel, command in zip(self.channels, commands, strict=True):
             channel.step(command, h)
+
+    def step_variables(self, variables: dict, h: float) -> None:
+        """One FMI step: advance all channels by `h` s with their commands read from `variables`,
+        then write their positions and rates there (the FMU's variables by name, variable_names;
+        common/exchange.py)."""
+        channel: ActuatorChannel
+        for channel in self.channels:
+            channel.step(variables[channel.command_name], h)
+        self.write_outputs(variables)
+
+    def write_outputs(self, variables: dict) -> None:
+        """Write every channel's position and rate into `variables` under its FMU names."""
+        channel: ActuatorChannel
+        for channel in self.channels:
+            variables[channel.position_name] = channel.position
+            variables[channel.rate_name] = channel.rate
 
     @property
     def positions(self) -> list[float]:

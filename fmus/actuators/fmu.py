@@ -11,7 +11,7 @@ each declared once (core.ChannelParameters, parameters.py) and listed in paramet
 from __future__ import annotations
 
 from ..common.fmi_frame import SuiteSlave
-from .core import TABLE_1, ActuatorSystem
+from .core import TABLE_1, ActuatorSystem, variable_names
 from .parameters import PARAMETER_DEFAULTS, PARAMETERS, actuators_from_parameters, rest_position
 
 
@@ -24,32 +24,25 @@ class Actuators(SuiteSlave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._system: ActuatorSystem | None = None
-        self._commands = [f"{p.name}_cmd" for p in TABLE_1]
-        for p in TABLE_1:
-            self.declare_input(f"{p.name}_cmd", rest_position(p), p.unit,
+        names = [variable_names(p) for p in TABLE_1]  # (command, position, rate) per channel
+        self._commands = [command for command, _, _ in names]
+        for p, (command, _, _) in zip(TABLE_1, names):
+            self.declare_input(command, rest_position(p), p.unit,
                                f"{p.name} command; clipped to "
                                f"[{p.name}_position_min, {p.name}_position_max]")
-        for p in TABLE_1:
-            self.declare_output(p.name, rest_position(p), p.unit, f"achieved {p.name} position")
-            self.declare_output(f"{p.name}_rate", 0.0, p.rate_unit, f"achieved {p.name} rate")
+        for p, (_, position, rate) in zip(TABLE_1, names):
+            self.declare_output(position, rest_position(p), p.unit, f"achieved {p.name} position")
+            self.declare_output(rate, 0.0, p.rate_unit, f"achieved {p.name} rate")
         self.declare_parameters(PARAMETERS)  # declared once (see parameters.py)
 
     def initialize_model(self) -> None:
         setup = actuators_from_parameters({name: getattr(self, name) for name in PARAMETER_DEFAULTS})
         self._system = ActuatorSystem(setup.channels, setup.delay_model)
-        self._outputs = [(c, c.params.name, f"{c.params.name}_rate") for c in self._system.channels]
         if setup.initial_position_from_command:
             self._system.reset_to_commands(self.values(self._commands))
         else:
             self._system.reset_to_positions(setup.initial_positions)
-        self._publish()
+        self._system.write_outputs(self.__dict__)  # the FMI variables are plain instance attributes
 
     def step_model(self, current_time: float, step_size: float) -> None:
-        self._system.step(self.values(self._commands), step_size)
-        self._publish()
-
-    def _publish(self) -> None:
-        values = self.__dict__  # the FMI variables are plain instance attributes
-        for channel, position_name, rate_name in self._outputs:
-            values[position_name] = channel.position
-            values[rate_name] = channel.rate
+        self._system.step_variables(self.__dict__, step_size)  # reads the commands, writes the outputs

@@ -6,3 +6,4 @@ cdef class DelayLine:
     cdef Py_ssize_t _whole, _head  # whole samples of delay; index of the oldest kept sample
     cdef double _fraction  # fractional remainder of the delay (samples)
     cdef list _buffer  # the last _whole + 1 samples
+    cpdef double push(self, double value) except? -1.0

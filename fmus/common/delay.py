@@ -30,11 +30,13 @@ class DelayLine:
     def push(self, value: float) -> float:
         """Store the newest sample and return the delayed one."""
         oldest: float; newer: float; fraction: float  # noqa: E702  C doubles where compiled (fmus/kernels.py)
-        buffer, n = self._buffer, len(self._buffer)
+        buffer = self._buffer
         # Oldest sample (u[k - whole - 1]) is overwritten by the newest u[k] after reading.
         oldest = buffer[self._head]
         buffer[self._head] = value
-        self._head = (self._head + 1) % n
+        self._head += 1  # the ring's next slot (a compare, not %: the index is a C integer where compiled)
+        if self._head == len(buffer):
+            self._head = 0
         # After the write, u[k - whole] is at the new head (or is `value` itself when whole == 0).
         newer = buffer[self._head] if self._whole > 0 else value
         fraction = self._fraction

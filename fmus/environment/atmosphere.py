@@ -72,12 +72,18 @@ class AtmosphereState(NamedTuple):
 
 
 def _layer_pressure(p_base: float, t_base: float, lapse: float, dh: float) -> tuple[float, float]:
-    """(T, P) at height dh above a layer base (eqs 36-37 for lapse != 0, eqs 40-41 for lapse == 0)."""
+    """(T, P) at height dh above a layer base (eqs 36-37 for lapse != 0, eqs 40-41 for lapse == 0).
+
+    The constants are copied into `float` locals: C doubles where the module is compiled
+    (fmus/kernels.py), where a module constant in an expression would be Python float arithmetic."""
+    g: float = GRAVITY
+    r: float = GAS_CONSTANT
+    t: float
     if lapse == 0.0:
-        return t_base, p_base * math.exp(-GRAVITY * dh / (GAS_CONSTANT * t_base))
+        return t_base, p_base * math.exp(-g * dh / (r * t_base))
     t = t_base + lapse * dh
     # math.pow, not **: compiled (fmus/kernels.py), ** between C doubles may round differently.
-    return t, p_base * math.pow(t / t_base, -GRAVITY / (GAS_CONSTANT * lapse))
+    return t, p_base * math.pow(t / t_base, -g / (r * lapse))
 
 
 def _layer_bases() -> tuple[tuple[float, float, float, float], ...]:
@@ -92,6 +98,7 @@ def _layer_bases() -> tuple[tuple[float, float, float, float], ...]:
 
 
 LAYER_BASES = _layer_bases()
+_LAYERS_ABOVE_FIRST = LAYER_BASES[1:]
 
 
 def check_altitude(altitude: float) -> float:
@@ -105,15 +112,26 @@ def isa(altitude: float) -> AtmosphereState:
     Eqs 36-42 and 44 (document), continued through the standard layers above 20 km. Raises
     InputError for an altitude outside [MIN_ALTITUDE, MAX_ALTITUDE] or NaN.
     """
-    check_altitude(altitude)
+    return AtmosphereState(*isa_values(altitude))
+
+
+def isa_values(altitude: float) -> tuple[float, float, float, float]:
+    """The AtmosphereState values of `isa` as a plain tuple (the step's path: no named tuple, whose
+    constructor is Python code even in the compiled module); the same checks."""
+    h_base: float; lapse: float; t_base: float; p_base: float; temperature: float  # noqa: E702
+    pressure: float  # noqa: E702  C doubles where compiled (fmus/kernels.py)
+    r: float = GAS_CONSTANT
+    gamma: float = HEAT_CAPACITY_RATIO
+    if not MIN_ALTITUDE <= altitude <= MAX_ALTITUDE:  # one comparison (NaN fails it); the check
+        check_altitude(altitude)  # gives the message
     # Layer containing the altitude; a base altitude belongs to the layer below (eq 36: h <= h1),
     # where both layers give the same value. Below sea level the troposphere formula continues.
     h_base, lapse, t_base, p_base = LAYER_BASES[0]
-    for layer in LAYER_BASES[1:]:
+    for layer in _LAYERS_ABOVE_FIRST:
         if altitude <= layer[0]:
             break
         h_base, lapse, t_base, p_base = layer
     temperature, pressure = _layer_pressure(p_base, t_base, lapse, altitude - h_base)
-    density = pressure / (GAS_CONSTANT * temperature)  # eq 42
-    speed_of_sound = math.sqrt(HEAT_CAPACITY_RATIO * GAS_CONSTANT * temperature)  # eq 44
-    return AtmosphereState(temperature, pressure, density, speed_of_sound)
+    return (temperature, pressure,
+            pressure / (r * temperature),  # density, eq 42
+            math.sqrt(gamma * r * temperature))  # speed of sound, eq 44

@@ -20,8 +20,9 @@ import math
 from dataclasses import dataclass, field
 
 from ..common.errors import InputError, ParameterError, check_finite, check_range
+from ..common.exchange import publish
 from ..common.parameters import check_declared, parameter
-from .atmosphere import AtmosphereState, isa
+from .atmosphere import isa_values
 from .turbulence import NOMINAL_STEP, DrydenTurbulence, TurbulenceParameters
 
 OUTPUT_NAMES = (
@@ -62,7 +63,8 @@ class EnvironmentModel:
     """The environment at the aircraft: reset() at t = 0, then step() once per communication step.
 
     After either, `output_values` holds the value of every output (OUTPUT_NAMES order) at the end
-    of the step, and `outputs` maps their names to them.
+    of the step, and `outputs` maps their names to them. Where the module is compiled, the model is
+    an extension type (core.pxd) and the FMI step (`step_variables`) one C call into it.
     """
 
     def __init__(self, params: EnvironmentParameters = EnvironmentParameters()):
@@ -79,20 +81,34 @@ class EnvironmentModel:
     def reset(self, altitude: float, airspeed: float, step_size: float = NOMINAL_STEP) -> None:
         """Initial outputs for the inputs at t = 0; the turbulence filters start from their stationary
         distribution for this altitude, airspeed and step (or from zero, see TurbulenceParameters)."""
-        air = isa(altitude)  # checks the altitude before the turbulence uses it
+        air = isa_values(altitude)  # checks the altitude before the turbulence uses it
         check_airspeed(airspeed)
         self.turbulence.reset(altitude, airspeed, step_size)
         self._publish(air, airspeed)
 
     def step(self, altitude: float, airspeed: float, step_size: float) -> None:
         """Advance by step_size (s) with altitude (m, geopotential) and airspeed (m/s) held."""
-        air = isa(altitude)
+        air = isa_values(altitude)
         if not 0.0 <= airspeed < math.inf:  # one comparison per step; the check gives the message
             check_airspeed(airspeed)
         self.turbulence.step(altitude, airspeed, step_size)
         self._publish(air, airspeed)
 
-    def _publish(self, air: AtmosphereState, airspeed: float) -> None:
-        self.output_values = (*air, airspeed / air.speed_of_sound,  # eq 45
-                              0.5 * air.density * airspeed * airspeed,  # eq 43
+    def step_variables(self, variables: dict, step_size: float) -> None:
+        """One FMI step: advance by step_size (s) with the inputs read from `variables` (the FMU's
+        variables by name: altitude, airspeed), then write the outputs there (OUTPUT_NAMES;
+        common/exchange.py)."""
+        self.step(variables["altitude"], variables["airspeed"], step_size)
+        self.write_outputs(variables)
+
+    def write_outputs(self, variables: dict) -> None:
+        """Write every output into `variables` under its FMU name (OUTPUT_NAMES)."""
+        publish(variables, OUTPUT_NAMES, self.output_values)
+
+    def _publish(self, air: tuple, airspeed: float) -> None:
+        """The outputs from the ISA values (isa_values) and the turbulence after a step."""
+        temperature, pressure, density, speed_of_sound = air
+        self.output_values = (temperature, pressure, density, speed_of_sound,
+                              airspeed / speed_of_sound,  # eq 45
+                              0.5 * density * airspeed * airspeed,  # eq 43
                               *self.turbulence.outputs, *self._wind)

@@ -7,7 +7,6 @@ once there, under their names; parameters.py lists them.
 """
 from __future__ import annotations
 
-from ..common.exchange import publish
 from ..common.fmi_frame import COMMUNICATION_STEP, SuiteSlave
 from .atmosphere import MAX_ALTITUDE, MIN_ALTITUDE
 from .core import OUTPUT_NAMES, EnvironmentModel, EnvironmentParameters
@@ -65,11 +64,7 @@ class Environment(SuiteSlave):
             {name: getattr(self, name) for name in PARAMETER_DEFAULTS}))
         # The step size is unknown before the first step: the stationary draw assumes the suite's.
         self._model.reset(self.altitude, self.airspeed, COMMUNICATION_STEP)
-        self._publish()
+        self._model.write_outputs(self.__dict__)  # the FMI variables are plain instance attributes
 
     def step_model(self, current_time: float, step_size: float) -> None:
-        self._model.step(self.altitude, self.airspeed, step_size)
-        self._publish()
-
-    def _publish(self) -> None:
-        publish(vars(self), OUTPUT_NAMES, self._model.output_values)
+        self._model.step_variables(self.__dict__, step_size)  # reads the inputs, writes the outputs

@@ -131,18 +131,19 @@ def _interpolate(x: float, xs: tuple[float, ...], ys: tuple[float, ...]) -> floa
     return y0 + (y1 - y0) * (x - x0) / (x1 - x0)
 
 
-def _low_altitude_scales(h_ft: float, intensity: int) -> tuple:
+def _low_altitude_scales(h_ft: float, intensity) -> tuple:
     """MIL-HDBK-1797 low altitude: sigma_w = 0.1 W20, sigma_u = sigma_v = sigma_w / d^0.4,
     L_u = 2 L_v = h / d^1.2, 2 L_w = h, d = 0.177 + 0.000823 h (h in ft, clipped at 10 ft)."""
     h = max(h_ft, MIN_SCALE_ALTITUDE_FT)
     d = 0.177 + 0.000823 * h
     sigma_w = 0.1 * W20_KNOTS[intensity] * KNOT
-    sigma_uv = sigma_w / d**0.4
-    length_u = h / d**1.2 * FT
+    # math.pow, not **: compiled (fmus/kernels.py), ** between C doubles may round differently.
+    sigma_uv = sigma_w / math.pow(d, 0.4)
+    length_u = h / math.pow(d, 1.2) * FT
     return (sigma_uv, sigma_uv, sigma_w, length_u, 0.5 * length_u, 0.5 * h * FT)
 
 
-def _medium_high_scales(h_ft: float, intensity: int) -> tuple:
+def _medium_high_scales(h_ft: float, intensity) -> tuple:
     """MIL-HDBK-1797 medium/high altitude: sigma_u = sigma_v = sigma_w from the exceedance table,
     L_u = 2 L_v = 2 L_w = 1750 ft."""
     sigma = _interpolate(h_ft, TABLE_ALTITUDES_FT, TABLE_SIGMA_FT_S[intensity]) * FT
@@ -159,8 +160,9 @@ def turbulence_scales(altitude: float, intensity: int) -> TurbulenceScales:
     return TurbulenceScales(*_scale_values(altitude, intensity))
 
 
-def _scale_values(altitude: float, intensity: int) -> tuple:
-    """The TurbulenceScales values as a plain tuple (the step's path)."""
+def _scale_values(altitude: float, intensity) -> tuple:
+    """The TurbulenceScales values as a plain tuple (the step's path; intensity 0..3); a C function
+    where compiled (turbulence.pxd), as the two it calls."""
     h_ft = altitude / FT
     if h_ft <= LOW_ALTITUDE_FT:
         return _low_altitude_scales(h_ft, intensity)
@@ -259,15 +261,19 @@ class DrydenFilters(NamedTuple):
 
 def dryden_filters(scales: TurbulenceScales, airspeed: float, wingspan: float) -> DrydenFilters:
     """Filter time constants and gains (eqs 46-48 and the 1797 H_p, H_q, H_r), V floored at 1 m/s."""
-    return DrydenFilters(*_filter_constants(*scales, airspeed, wingspan))
+    return DrydenFilters(*_filter_constants(scales, airspeed, wingspan))
 
 
-def _filter_constants(sigma_u: float, sigma_v: float, sigma_w: float, length_u: float,
-                      length_v: float, length_w: float, airspeed: float, wingspan: float) -> tuple:
-    """The DrydenFilters values as a plain tuple (the step's path: no named tuple to build).
+def _filter_constants(scales, airspeed: float, wingspan: float) -> tuple:
+    """The DrydenFilters values as a plain tuple (the step's path: no named tuple to build), from
+    the TurbulenceScales values `scales`.
 
     Recomputed every step the airspeed or altitude changes: the `float` declarations make the
-    arguments and locals C doubles where the module is compiled (fmus/kernels.py)."""
+    arguments and locals C doubles where the module is compiled (fmus/kernels.py), and the step
+    calls this function as a C function (turbulence.pxd)."""
+    sigma_u: float; sigma_v: float; sigma_w: float; length_u: float; length_v: float  # noqa: E702
+    length_w: float  # noqa: E702
+    sigma_u, sigma_v, sigma_w, length_u, length_v, length_w = scales
     floor: float = MIN_FILTER_AIRSPEED
     v: float = floor if floor > airspeed else airspeed  # max(airspeed, floor), NaN kept as max does
     b: float = wingspan
@@ -313,14 +319,16 @@ def _lag(time_constant: float, h: float) -> tuple[float, float]:
 
 
 def _coefficients(f: DrydenFilters, h: float) -> _Coefficients:
-    return _Coefficients(*_tustin(*f, h))
+    return _Coefficients(*_tustin(f, h))
 
 
-def _tustin(t_u: float, t_v: float, t_w: float, t_p: float, t_r: float, c_u: float, c_v: float,
-            c_w: float, c_p: float, h: float) -> tuple:
-    """The _Coefficients values as a plain tuple from the DrydenFilters values and the step h (s);
-    C doubles where compiled, as in _filter_constants."""
+def _tustin(filters, h: float) -> tuple:
+    """The _Coefficients values as a plain tuple from the DrydenFilters values `filters` and the
+    step h (s); C doubles and a C function where compiled, as _filter_constants."""
+    t_u: float; t_v: float; t_w: float; t_p: float; t_r: float; c_u: float; c_v: float  # noqa: E702
+    c_w: float; c_p: float  # noqa: E702
     k_u: float; k_v: float; k_w: float; k_p: float; k_r: float; noise: float  # noqa: E702
+    t_u, t_v, t_w, t_p, t_r, c_u, c_v, c_w, c_p = filters
     noise = math.sqrt(math.pi / h)
     a_u, k_u = _lag(t_u, h)
     a_v, k_v = _lag(t_v, h)
@@ -493,15 +501,15 @@ class DrydenTurbulence:
             self._retune(key)
         return _Coefficients(*self._step_coefficients)
 
-    def _retune(self, key: tuple[float, float, float]) -> None:
+    def _retune(self, key: tuple) -> None:
         """The filters at (altitude, airspeed, step size) = key, as the plain tuple step() uses."""
         altitude, airspeed, step_size = key
         if not 0.0 < step_size < math.inf:  # one comparison; the check gives the message
             self._check_step(step_size)
         scales = self._explicit if self._explicit is not None else _scale_values(
             altitude, self._intensity)
-        filters = _filter_constants(*scales, airspeed, self._b)
-        self._step_coefficients = _tustin(*filters, step_size)
+        filters = _filter_constants(scales, airspeed, self._b)
+        self._step_coefficients = _tustin(filters, step_size)
         self._key = key
 
     @property

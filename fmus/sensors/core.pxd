@@ -1,12 +1,20 @@
 # Cython declarations of core.py for its compiled build (fmus/kernels.py, docs/kernels.md): one IMU
-# axis becomes an extension type with C fields, so a step reads no instance dictionary (CPython
-# 3.11's own attribute caches beat Cython's generic attribute access on a plain class).
+# axis and the IMU become extension types with C fields, so a step reads no instance dictionary
+# (CPython 3.11's own attribute caches beat Cython's generic attribute access on a plain class),
+# and the IMU calls the axes' steps as C functions.
 # Plain Python ignores this file; core.py stays the one source of the code.
 cdef class SensorAxis:
     cdef public object params, block_size
-    cdef public str axis, input_name
+    cdef public str axis, input_name, measured_name, bias_name, scale_factor_name
     cdef public double sample_period, scale_factor, measured, bias_truth
-    cdef object _rng, _a, _b, _c, _x, _h, _ad, _bd, _errors, _draws, _measurement_delay, _bias_delay
+    cdef object _rng, _a, _b, _c, _x, _h, _ad, _bd, _errors, _measurement_delay, _bias_delay
+    cdef list _biases, _noises  # b_m, n_m of the current noise block
     cdef double _d, _sample, _sample_bias, _initial_bias
-    cdef Py_ssize_t _order, _steps_per_sample, _steps_to_sample
+    cdef Py_ssize_t _order, _steps_per_sample, _steps_to_sample, _next_draw
     cdef bint _consumed
+    cpdef step(self, double true_input, double h)
+
+cdef class InertialMeasurementUnit:
+    cdef public tuple axes
+    cpdef step_variables(self, dict variables, double h)
+    cpdef write_outputs(self, dict variables)

@@ -43,7 +43,6 @@ Units: SI. Accelerometer input and output m/s^2 (specific force), gyroscope rad/
 from __future__ import annotations
 
 import math
-from math import isfinite
 from dataclasses import dataclass
 from operator import mul
 
@@ -343,6 +342,13 @@ def controllable_canonical_form(numerator, denominator
     return a_matrix, b_matrix, tuple(b[i + 1] - b[0] * a[i] for i in range(n)), b[0]
 
 
+def variable_names(params: SensorParameters, axis: str) -> tuple[str, str, str, str]:
+    """The Sensors FMU's variables of one axis: the true input, the measured output, the bias and
+    the scale factor contained in it (truth outputs)."""
+    return (f"{params.quantity}_{axis}", f"{params.quantity}_{axis}_measured",
+            f"{params.name}_bias_{axis}_truth", f"{params.name}_scale_factor_{axis}_truth")
+
+
 class SensorAxis:
     """One measurement channel (eq 80) of one sensor family, for one body axis.
 
@@ -353,6 +359,9 @@ class SensorAxis:
 
     `measured` and `bias_truth` (the bias contained in `measured`, b(t - T) held) are the outputs
     after the last step, or at t = 0 before any step; `scale_factor` is the K of this run.
+    `input_name`, `measured_name`, `bias_name`, `scale_factor_name`: its Sensors FMU variables.
+    Where the module is compiled, the axis is an extension type (core.pxd) with C fields, and the
+    IMU calls its step as a C function.
     """
 
     def __init__(self, params: SensorParameters, axis: str, seed: int, stream: int,
@@ -360,7 +369,8 @@ class SensorAxis:
                  sample_period: float = 0.0, block_size: int = DEFAULT_BLOCK_SIZE):
         self.params = params.validate()
         self.axis = axis
-        self.input_name = f"{params.quantity}_{axis}"
+        self.input_name, self.measured_name, self.bias_name, self.scale_factor_name = (
+            variable_names(params, axis))
         self.sample_period = declared(ImuSettings, "output_sample_period").check(
             ParameterError, "output_sample_period", sample_period)
         self.block_size = block_size
@@ -388,7 +398,7 @@ class SensorAxis:
     # -- the step path -----------------------------------------------------------------------
     def step(self, true_input: float, h: float) -> None:
         """Advance by h seconds with the true input (unit of the sensor) held over the step."""
-        if not isfinite(true_input):
+        if true_input - true_input != 0.0:  # NaN or +-inf (inf - inf is NaN): the check says which
             self._check_input(true_input)
         if h != self._h:  # the first step, a jittered step or a wrong one
             self._check_step(h)
@@ -419,12 +429,13 @@ class SensorAxis:
         self._steps_to_sample -= 1
         if self._steps_to_sample == 0:
             self._steps_to_sample = self._steps_per_sample
-            try:
-                bias, noise = next(self._draws)
-            except StopIteration:  # block used up: draw the next one
+            if self._next_draw == len(self._biases):  # block used up: draw the next one
                 biases, noises = self._errors.next_block()
-                self._draws = zip(biases.tolist(), noises.tolist())
-                bias, noise = next(self._draws)
+                self._biases, self._noises = biases.tolist(), noises.tolist()
+                self._next_draw = 0
+            bias = self._biases[self._next_draw]
+            noise = self._noises[self._next_draw]
+            self._next_draw += 1
             self._sample = self.scale_factor * z + bias + noise
             self._sample_bias = bias
         # Pure delay T of the held sample and of the bias it contains (eq 80).
@@ -458,7 +469,8 @@ class SensorAxis:
         self._ad = tuple(map(tuple, ad.tolist()))
         self._bd = tuple(bd[:, 0].tolist())
         self._errors = self._error_source(self.sample_period if self.sample_period > 0.0 else h)
-        self._draws = iter(())  # (b_m, n_m) pairs of the current block; the first step draws one
+        # b_m and n_m of the current block, the next one at _next_draw; the first step draws a block.
+        self._biases, self._noises, self._next_draw = [], [], 0
         self._steps_to_sample = self._steps_per_sample
         self._measurement_delay = DelayLine(delay_steps * h, h, self._sample)
         self._bias_delay = DelayLine(delay_steps * h, h, self._sample_bias)
@@ -511,6 +523,22 @@ class InertialMeasurementUnit:
         """Advance every axis by h seconds with the true inputs held over the step."""
         for axis, value in zip(self.axes, (*specific_force, *angular_rate), strict=True):
             axis.step(value, h)
+
+    def step_variables(self, variables: dict, h: float) -> None:
+        """One FMI step: advance every axis by h seconds with its true input read from `variables`,
+        then write the measurements and biases there (the FMU's variables by name, variable_names;
+        common/exchange.py)."""
+        axis: SensorAxis
+        for axis in self.axes:
+            axis.step(variables[axis.input_name], h)
+        self.write_outputs(variables)
+
+    def write_outputs(self, variables: dict) -> None:
+        """Write every axis's measurement and the bias it contains into `variables` by FMU name."""
+        axis: SensorAxis
+        for axis in self.axes:
+            variables[axis.measured_name] = axis.measured
+            variables[axis.bias_name] = axis.bias_truth
 
     @property
     def measured(self) -> list[float]:

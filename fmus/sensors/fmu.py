@@ -13,10 +13,8 @@ Variables (axes x, y, z = body axes FRD):
 """
 from __future__ import annotations
 
-from operator import attrgetter
-
 from ..common.fmi_frame import SuiteSlave
-from .core import AXES, InertialMeasurementUnit
+from .core import AXES, InertialMeasurementUnit, variable_names
 from .parameters import PARAMETER_DEFAULTS, PARAMETERS, SENSORS, imu_from_parameters
 
 _TRUE_TEXT = {"specific_force": "true specific force along body {a} (non-gravitational "
@@ -35,30 +33,20 @@ class Sensors(SuiteSlave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._imu: InertialMeasurementUnit | None = None
-        self._inputs = [f"{p.quantity}_{a}" for p in SENSORS for a in AXES]
-        self._input_values = attrgetter(*self._inputs)  # the six true inputs in one call per step
-        self._measured = [f"{name}_measured" for name in self._inputs]
-        self._bias = [f"{p.name}_bias_{a}_truth" for p in SENSORS for a in AXES]
-        self._scale = [f"{p.name}_scale_factor_{a}_truth" for p in SENSORS for a in AXES]
+        # (input, measured, bias, scale factor) per axis: accelerometer x, y, z, gyroscope x, y, z
+        names = [(p, a, variable_names(p, a)) for p in SENSORS for a in AXES]
+        self._inputs = [true for _, _, (true, _, _, _) in names]
 
-        for p in SENSORS:
-            for a in AXES:
-                self.declare_input(f"{p.quantity}_{a}", 0.0, p.unit,
-                                   _TRUE_TEXT[p.quantity].format(a=a, rate=_RATE[a]))
-        for p in SENSORS:
-            for a in AXES:
-                self.declare_output(f"{p.quantity}_{a}_measured", 0.0, p.unit,
-                                    f"measured {p.quantity.replace('_', ' ')} along body {a} "
-                                    f"(eq {p.output_equation})")
-        for p in SENSORS:
-            for a in AXES:
-                self.declare_output(f"{p.name}_bias_{a}_truth", 0.0, p.unit,
-                                    f"truth: the bias b(t - T) contained in {p.quantity}_{a}_measured")
-        for p in SENSORS:
-            for a in AXES:
-                self.declare_output(f"{p.name}_scale_factor_{a}_truth", 1.0, "1",
-                                    f"truth: the scale factor K of {p.quantity}_{a}_measured "
-                                    "in this run (drawn or explicit)")
+        for p, a, (true, _, _, _) in names:
+            self.declare_input(true, 0.0, p.unit, _TRUE_TEXT[p.quantity].format(a=a, rate=_RATE[a]))
+        for p, a, (_, measured, _, _) in names:
+            self.declare_output(measured, 0.0, p.unit, f"measured {p.quantity.replace('_', ' ')} "
+                                f"along body {a} (eq {p.output_equation})")
+        for p, a, (_, measured, bias, _) in names:
+            self.declare_output(bias, 0.0, p.unit, f"truth: the bias b(t - T) contained in {measured}")
+        for p, a, (_, measured, _, scale) in names:
+            self.declare_output(scale, 1.0, "1", f"truth: the scale factor K of {measured} in this "
+                                "run (drawn or explicit)")
 
         self.declare_parameters(PARAMETERS)  # declared once, in core.py (see parameters.py)
 
@@ -67,18 +55,9 @@ class Sensors(SuiteSlave):
         initial = self.values(self._inputs)
         self._imu = InertialMeasurementUnit(setup.accel, setup.gyro, setup.seed, initial[:3],
                                             initial[3:], setup.scale_factors, setup.sample_period)
-        for name, value in zip(self._scale, self._imu.scale_factors):
-            setattr(self, name, value)
-        self._publish()
+        for axis in self._imu.axes:
+            setattr(self, axis.scale_factor_name, axis.scale_factor)
+        self._imu.write_outputs(self.__dict__)  # the FMI variables are plain instance attributes
 
     def step_model(self, current_time: float, step_size: float) -> None:
-        true = self._input_values(self)
-        self._imu.step(true[:3], true[3:], step_size)
-        self._publish()
-
-    def _publish(self) -> None:
-        # The outputs are plain instance attributes (SuiteSlave.get_real reads them by name).
-        outputs = vars(self)
-        for axis, measured, bias in zip(self._imu.axes, self._measured, self._bias):
-            outputs[measured] = axis.measured
-            outputs[bias] = axis.bias_truth
+        self._imu.step_variables(self.__dict__, step_size)  # reads the true inputs, writes the outputs
