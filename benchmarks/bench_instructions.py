@@ -28,6 +28,11 @@ CASES = {
     "Environment": ({"turbulence_intensity": 2}, {"altitude": 3000.0, "airspeed": 200.0}),
     "Airframe": ({}, {"turbulence_u": 0.0, "turbulence_w": 0.0, "gust_q": 0.0, "density": 0.9,
                       "speed_of_sound": 330.0, "thrust": 20000.0, "elevator": -0.04}),
+    # Sensors and Actuators (engineer B, issue 18): all six inputs set every step, two of them changing
+    "Sensors": ({}, {"specific_force_z": -9.8, "angular_rate_y": 0.02, "specific_force_x": 1.0,
+                     "specific_force_y": 0.1, "angular_rate_x": 0.01, "angular_rate_z": 0.0}),
+    "Actuators": ({}, {"thrust_cmd": 20000.0, "elevator_cmd": -0.03, "aileron_cmd": 0.01,
+                       "rudder_cmd": 0.0, "nozzle_yaw_cmd": 0.0, "nozzle_pitch_cmd": 0.0}),
 }
 
 
@@ -58,7 +63,9 @@ def _stepping(fmu_path: str, name: str, steps: int) -> None:
         get_real(slave.component, out_refs, len(outputs), out_values)
         return time + 1e-3
 
-    functools.reduce(step, range(20), 0.0)  # warm
+    time = 0.0
+    for k in range(20):  # warm (outside reduce: a first step's imports are not counted)
+        time = step(time, k)
     functools.reduce(step, range(steps), 20e-3)
 
 

@@ -7,7 +7,8 @@ chosen at import), and compares the outputs bit for bit. The inputs reach every 
 kernels have: turbulence, wind and all six controls on the airframe (the document's data set and
 NASA's); altitude and airspeed changes and several noise blocks in the environment; sample-and-hold
 and noise blocks crossed every few steps in the IMU; rate limits, position stops and both delay
-models in the actuators; the facades' output publishing.
+models in the actuators; the FMI steps of the Sensors, Actuators and Environment cores on a dict
+of FMU variables (step_variables) and the facades' output publishing.
 """
 from __future__ import annotations
 
@@ -85,6 +86,48 @@ def actuators() -> list[float]:
     return values
 
 
+def step_variables() -> list[float]:
+    """The Sensors, Actuators and Environment cores' FMI steps (step_variables) on a dict of FMU
+    variables, as their facades make them: inputs read from it, outputs written into it."""
+    from f16sim.fmus.actuators.core import PADE, TABLE_1, TRANSPORT, ActuatorSystem, variable_names
+    from f16sim.fmus.environment.core import OUTPUT_NAMES, EnvironmentModel, EnvironmentParameters
+    from f16sim.fmus.environment.turbulence import SEVERE, TurbulenceParameters
+    from f16sim.fmus.sensors.core import InertialMeasurementUnit
+
+    values = []
+    imu = InertialMeasurementUnit(seed=5, sample_period=0.002, block_size=7)
+    names = [(axis.input_name, axis.measured_name, axis.bias_name) for axis in imu.axes]
+    variables = {}
+    imu.write_outputs(variables)
+    for k in range(STEPS):
+        for i, (true, _, _) in enumerate(names):
+            variables[true] = (i - 2.5) * math.sin((i + 1) * k * H)
+        imu.step_variables(variables, H)
+        values += [variables[n] for _, measured, bias in names for n in (measured, bias)]
+    for model in (PADE, TRANSPORT):
+        system = ActuatorSystem(delay_model=model)
+        names = [variable_names(p) for p in TABLE_1]
+        variables = {}
+        system.write_outputs(variables)
+        for k in range(STEPS):
+            square = 1.0 if (k // 150) % 2 else -1.0  # beyond the stops, at the rate limit
+            for i, (command, _, _) in enumerate(names):
+                variables[command] = (0.5 * square + 0.1 * math.sin(i * k * H)) * (1e5 if i == 5 else 1.0)
+            system.step_variables(variables, H)
+            values += [variables[n] for _, position, rate in names for n in (position, rate)]
+    for altitude in (50.0, 400.0, 9000.0):  # low, between low and medium, medium/high scales
+        environment = EnvironmentModel(EnvironmentParameters(
+            turbulence=TurbulenceParameters(turbulence_intensity=SEVERE, seed=9)))
+        environment.reset(altitude, 150.0, H)
+        variables = {}
+        environment.write_outputs(variables)
+        for k in range(STEPS // 3):
+            variables.update(altitude=altitude + 0.3 * k, airspeed=150.0 + 20.0 * math.sin(k * H))
+            environment.step_variables(variables, H)
+            values += [variables[n] for n in OUTPUT_NAMES]
+    return values
+
+
 def exchange() -> list[float]:
     from f16sim.fmus.common.exchange import publish
 
@@ -99,7 +142,7 @@ def main() -> None:
     from f16sim.fmus import kernels
 
     runs = {"airframe": airframe, "environment": environment, "sensors": sensors, "actuators": actuators,
-            "exchange": exchange}
+            "step_variables": step_variables, "exchange": exchange}
     report = {name: [float(v).hex() for v in run()] for name, run in runs.items()}
     report["kernels"] = kernels.in_process().kind
     names = {f"f16sim.fmus.{r[:-3].replace('/', '.')}" for rs in kernels.KERNEL_MODULES.values() for r in rs}

@@ -4,6 +4,7 @@
 # (the one-lag Tustin coefficient `_lag` returns a C pair).
 # Plain Python ignores this file; turbulence.py stays the one source of the code.
 cdef (double, double) _lag(double time_constant, double h)
+cpdef double _interpolate(double x, tuple xs, tuple ys) except? -1.0
 cpdef tuple _low_altitude_scales(double h_ft, intensity)
 cpdef tuple _medium_high_scales(double h_ft, intensity)
 cpdef tuple _scale_values(double altitude, intensity)

@@ -119,8 +119,9 @@ class TurbulenceScales(NamedTuple):
     length_w: float
 
 
-def _interpolate(x: float, xs: tuple[float, ...], ys: tuple[float, ...]) -> float:
-    """Linear interpolation, held constant beyond the ends (scalar, no numpy overhead)."""
+def _interpolate(x: float, xs: tuple, ys: tuple) -> float:
+    """Linear interpolation in the float tuples xs (ascending), ys, held constant beyond the ends
+    (scalar, no numpy overhead)."""
     x0: float; x1: float; y0: float; y1: float  # noqa: E702  C doubles where compiled
     if x <= xs[0]:
         return ys[0]

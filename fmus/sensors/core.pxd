@@ -7,9 +7,9 @@ cdef class SensorAxis:
     cdef public object params, block_size
     cdef public str axis, input_name, measured_name, bias_name, scale_factor_name
     cdef public double sample_period, scale_factor, measured, bias_truth
-    cdef object _rng, _a, _b, _c, _x, _h, _ad, _bd, _errors, _measurement_delay, _bias_delay
+    cdef object _rng, _a, _b, _c, _x, _ad, _bd, _errors, _measurement_delay, _bias_delay
     cdef list _biases, _noises  # b_m, n_m of the current noise block
-    cdef double _d, _sample, _sample_bias, _initial_bias
+    cdef double _d, _h, _sample, _sample_bias, _initial_bias  # _h: the step size (s), NaN before the first
     cdef Py_ssize_t _order, _steps_per_sample, _steps_to_sample, _next_draw
     cdef bint _consumed
     cpdef step(self, double true_input, double h)

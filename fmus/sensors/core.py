@@ -392,7 +392,7 @@ class SensorAxis:
         self._initial_bias = initial_bias
         self.measured = self._sample
         self.bias_truth = initial_bias
-        self._h: float | None = None  # set by the first step
+        self._h = math.nan  # the step size h (s), set by the first step
         self._consumed = False  # the stream is taken by steps or by a zero-input record
 
     # -- the step path -----------------------------------------------------------------------
@@ -451,7 +451,7 @@ class SensorAxis:
 
     def _check_step(self, h: float) -> None:
         """The first step fixes h; a later step must have the same h up to rounding jitter."""
-        if self._h is None:
+        if math.isnan(self._h):
             self._start(h)
         elif abs(h - self._h) > STEP_JITTER * self._h:
             raise InputError(f"step size = {h:.9g} s differs from the first step {self._h:.9g} s; "
@@ -493,7 +493,7 @@ class SensorAxis:
         the step path's K z + b_m + n_m is (K 0 + b_m) + n_m = b_m + n_m in floating point, and both
         paths take b_m, n_m from the same BiasAndNoise blocks. Only on an axis never stepped.
         """
-        if self._x != [0.0] * len(self._x) or self._h is not None:
+        if self._x != [0.0] * len(self._x) or not math.isnan(self._h):
             raise RuntimeError("zero_input_record needs a fresh axis built with initial_input = 0")
         bias, noise = self._error_source(sample_time).take(n_samples)
         return np.add(bias, noise, out=noise), bias  # s_m = b_m + n_m, in place (long records)
