@@ -11,8 +11,9 @@ Reported: medians over the repeats of runs per minute (the campaign's whole wall
 the runs, writing the results) and the real-time factor per worker it gives (s of flight per s of
 wall per worker: issue 18 asks 25x), and the 2-worker/1-worker speed-up as the median of per-repeat
 ratios. Then where a run's time goes, from the runs' own records (run_one): the run's wall time in
-its worker; the share of it in the master's stepping loop (the simulation; the rest is the
-campaign's reset, initialisation, parameters and recording); the run's CPU time and the real-time
+its worker; the share of it in the master's stepping loop (the simulation) and the time per run
+outside it (the instances' reset, their initialisation, the parameters, the results); the run's
+CPU time and the real-time
 factor that CPU time gives (what an unloaded core would reach: other engineers' load on a shared
 machine stretches wall times, not CPU times); and the campaign's cost per run outside the runs
 (scheduling, transfers, writing the results, idle workers at the end). Every campaign's metrics
@@ -50,9 +51,11 @@ def time_breakdown(results: list, flight: float) -> str:
         return statistics.median(f(r.totals, r.cluster["workers"]) for r in results)
     run = median(lambda t, n: t["runs_wall_time_s"] / t["done"])
     share = median(lambda t, n: t["stepping_time_s"] / t["runs_wall_time_s"])
+    set_up = median(lambda t, n: (t["runs_wall_time_s"] - t["stepping_time_s"]) / t["done"])
     cpu = median(lambda t, n: t["cpu_time_s"] / t["done"])
     outside = median(lambda t, n: (t["wall_time_s"] * n - t["runs_wall_time_s"]) / t["done"])
-    return (f"run {run:.3f} s wall in its worker, {100 * share:.1f} % of it stepping; "
+    return (f"run {run:.3f} s wall in its worker, {100 * share:.1f} % of it stepping "
+            f"({1e3 * set_up:.1f} ms not: reset, initialisation, results); "
             f"CPU {cpu:.3f} s ({flight / cpu:.1f}x real time); {1e3 * outside:.0f} ms per run outside the runs")
 
 
