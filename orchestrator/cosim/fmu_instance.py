@@ -133,13 +133,20 @@ class FmuInstance:
             self._call(setters[kind], refs, vals)
 
     def get(self, *names: str) -> list:
-        """Values of the named variables, in order."""
+        """Values of the named variables, in order: one fmi2Get<Type> call per type, as `set`
+        (reading a campaign run's 140 parameter values one call each took 0.6 ms)."""
         getters = {"Real": self._slave.getReal, "Integer": self._slave.getInteger,
                    "Boolean": self._slave.getBoolean, "String": self._slave.getString}
-        out = []
-        for name in names:
+        by_type: dict[str, tuple[list[int], list[int]]] = {}  # type -> (positions in names, references)
+        for position, name in enumerate(names):
             v = self._variable(name)
-            out.append(self._call(getters[v.type], [v.valueReference])[0])
+            positions, refs = by_type.setdefault(v.type, ([], []))
+            positions.append(position)
+            refs.append(v.valueReference)
+        out: list = [None] * len(names)
+        for kind, (positions, refs) in by_type.items():
+            for position, value in zip(positions, self._call(getters[kind], refs)):
+                out[position] = value
         return out
 
     def value(self, name: str):
