@@ -10,6 +10,7 @@ left over from the run before the reset.
 from __future__ import annotations
 
 import pickle
+import sys
 
 import numpy as np
 import pytest
@@ -63,24 +64,31 @@ def test_reset_after_a_run_leaves_the_state_of_a_fresh_instance(name):
     assert after_second_reset == instantiated
 
 
-def test_attributes_made_after_instantiation_are_removed():
-    """A facade may make attributes at initialisation that its constructor did not (the Actuators'
-    output table, today): fmi2Reset removes them, where restoring the values alone would leave
-    them behind (and a later fmi2GetFMUstate would carry them). Over every FMU, at least one of
-    which makes such attributes, or the test would prove nothing."""
-    made_since, left = {}, {}
-    for name in FMU_FOLDERS:
-        fmu = built_fmu(name)
-        with FmuInstance(fmu) as fresh:
-            instantiated = set(_state(fresh))
-        with FmuInstance(fmu) as instance:
-            instance.initialize(parameters=PARAMETERS[name])
-            _steps(instance, 5)
-            made_since[name] = set(_state(instance)) - instantiated
-            instance.slave.reset()
-            left[name] = set(_state(instance)) - instantiated
-    assert any(made_since.values()), made_since
-    assert not any(left.values()), left
+@pytest.mark.parametrize("name", list(FMU_FOLDERS))
+def test_attributes_made_after_instantiation_are_removed(name, monkeypatch):
+    """A facade may make attributes at initialisation that its constructor did not: fmi2Reset
+    removes them, where restoring the values alone would leave them behind (and a later
+    fmi2GetFMUstate would carry them). No facade of the suite does today, so the test makes one
+    do it: the FMU's Python runs in this interpreter, and its facade class (in the FMU's
+    digest-named package) gets an initialisation that adds an attribute."""
+    fmu = built_fmu(name)
+    with FmuInstance(fmu) as fresh:
+        instantiated = set(_state(fresh))
+        prefix = f"f16sim_{FMU_FOLDERS[name]}_"
+        facades = [getattr(module, name) for module_name, module in list(sys.modules.items())
+                   if module_name.startswith(prefix) and module_name.endswith(".fmu")]
+    assert facades, f"no loaded facade module {prefix}<digest>.fmu"
+    for facade in facades:
+        def initialize_model(self, original=facade.initialize_model):
+            original(self)
+            self.made_at_initialisation = [1.0, 2.0]
+        monkeypatch.setattr(facade, "initialize_model", initialize_model)
+    with FmuInstance(fmu) as instance:
+        instance.initialize(parameters=PARAMETERS[name])
+        _steps(instance, 5)
+        assert set(_state(instance)) - instantiated == {"made_at_initialisation"}
+        instance.slave.reset()
+        assert set(_state(instance)) == instantiated
 
 
 @pytest.mark.parametrize("name", ["Environment", "Sensors", "Airframe"])
