@@ -603,6 +603,9 @@ def _loop(plan: RunPlan, components: dict[str, Component], bus: Bus,
     t0, h, n_steps, decimation = plan.start_time, plan.step, plan.n_steps, plan.decimation
     varying_commands = [(i, plan.command_functions[i]) for i in plan.varying_commands]
     checks = plan.checks
+    # A stop condition is given the value as a Python float: on a numpy scalar (bus[i] of the
+    # FMI bus) a predicate's abs() and comparisons cost 3-4 times as much.
+    value_at = bus.item if isinstance(bus, np.ndarray) else bus.__getitem__
     # Bound after initialisation (an in-process component re-binds when it is reset).
     step, stepping = _stepper(plan, components, bus)
     readers = [components[name].read_outputs for name in plan.order]
@@ -639,7 +642,7 @@ def _loop(plan: RunPlan, components: dict[str, Component], bus: Bus,
                         raise _Stop(f"NaN in {', '.join(plan.signal_names[j] for j in bad[:5])}",
                                     recorded=True)
             for i, predicate, reason in checks:
-                if predicate(bus[i]):
+                if predicate(value_at(i)):
                     raise _Stop(reason, recorded=recorded)
             if progress is not None and k % 1000 == 0:
                 progress((k + 1) / n_steps)
