@@ -49,8 +49,7 @@ def time_noise_blocks(steps: int) -> float:
     blocks = math.ceil(steps / DEFAULT_BLOCK_SIZE) * 6
     start = time.perf_counter()
     for _ in range(blocks):
-        bias, noise = source.next_block()
-        bias.tolist(), noise.tolist()
+        source.next_block()
     return time.perf_counter() - start
 
 

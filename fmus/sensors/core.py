@@ -271,12 +271,13 @@ class BiasAndNoise:
         self.noise_std = math.sqrt(params.noise_psd / sample_time)
         self._last_bias = initial_bias
 
-    def next_block(self) -> tuple[np.ndarray, np.ndarray]:
-        """(b_m, n_m) for the next block_size sample instants (the step path's source)."""
+    def next_block(self) -> tuple[list[float], list[float]]:
+        """(b_m, n_m) for the next block_size sample instants (the step path's source), as lists:
+        the step takes one of each per sample by index (no array is built only to be converted)."""
         unit = self._rng.standard_normal((self.block_size, 2))  # rows (w_m, v_m), stream order
-        bias = gauss_markov_recursion(self.phi, self.drive, unit[:, 0].tolist(), self._last_bias)
-        self._last_bias = bias[-1]
-        return np.array(bias), self.noise_std * unit[:, 1]
+        biases = gauss_markov_recursion(self.phi, self.drive, unit[:, 0].tolist(), self._last_bias)
+        self._last_bias = biases[-1]
+        return biases, (self.noise_std * unit[:, 1]).tolist()
 
     def take(self, n_samples: int) -> tuple[np.ndarray, np.ndarray]:
         """(b_m, n_m) for the next n_samples instants, vectorised for long records (the rest of the
@@ -430,8 +431,7 @@ class SensorAxis:
         if self._steps_to_sample == 0:
             self._steps_to_sample = self._steps_per_sample
             if self._next_draw == len(self._biases):  # block used up: draw the next one
-                biases, noises = self._errors.next_block()
-                self._biases, self._noises = biases.tolist(), noises.tolist()
+                self._biases, self._noises = self._errors.next_block()
                 self._next_draw = 0
             bias = self._biases[self._next_draw]
             noise = self._noises[self._next_draw]
