@@ -3,6 +3,7 @@
 # dictionary), and the functions of a step are C functions, called as such within the module
 # (the one-lag Tustin coefficient `_lag` returns a C pair).
 # Plain Python ignores this file; turbulence.py stays the one source of the code.
+from libc cimport math as libm  # turbulence.py's `libm.sqrt`, `libm.pow`: C calls (the same C library's)
 cdef (double, double) _lag(double time_constant, double h)
 cpdef double _interpolate(double x, tuple xs, tuple ys) except? -1.0
 cpdef tuple _low_altitude_scales(double h_ft, intensity)

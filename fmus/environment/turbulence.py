@@ -64,6 +64,7 @@ from __future__ import annotations
 
 import bisect
 import math
+import math as libm  # sqrt and pow of the re-tune: C calls where compiled (turbulence.pxd)
 from dataclasses import dataclass, fields
 from typing import NamedTuple
 
@@ -100,7 +101,7 @@ TABLE_SIGMA_FT_S = (
 MIN_FILTER_AIRSPEED = 1.0  # m/s, the filters' floor on V
 NOMINAL_STEP = 1e-3  # s, step assumed for the stationary draw when none is known (section 11)
 NOISE_BLOCK = 1024  # noise rows drawn at a time (4 normals each)
-SQRT3 = math.sqrt(3.0)
+SQRT3 = libm.sqrt(3.0)
 
 OUTPUT_NAMES = ("u", "v", "w", "p", "q", "r")
 STATE_NAMES = ("x_u", "x_v1", "x_v2", "x_w1", "x_w2", "x_p", "x_q", "x_r")
@@ -138,9 +139,9 @@ def _low_altitude_scales(h_ft: float, intensity) -> tuple:
     h = max(h_ft, MIN_SCALE_ALTITUDE_FT)
     d = 0.177 + 0.000823 * h
     sigma_w = 0.1 * W20_KNOTS[intensity] * KNOT
-    # math.pow, not **: compiled (fmus/kernels.py), ** between C doubles may round differently.
-    sigma_uv = sigma_w / math.pow(d, 0.4)
-    length_u = h / math.pow(d, 1.2) * FT
+    # pow, not **: compiled (fmus/kernels.py), ** between C doubles may round differently.
+    sigma_uv = sigma_w / libm.pow(d, 0.4)
+    length_u = h / libm.pow(d, 1.2) * FT
     return (sigma_uv, sigma_uv, sigma_w, length_u, 0.5 * length_u, 0.5 * h * FT)
 
 
@@ -285,12 +286,12 @@ def _filter_constants(scales, airspeed: float, wingspan: float) -> tuple:
         2.0 * length_w / v,  # t_w
         4.0 * b / (pi * v),  # t_p
         3.0 * b / (pi * v),  # t_r
-        sigma_u * math.sqrt(2.0 * length_u / (pi * v)),  # c_u
-        sigma_v * math.sqrt(2.0 * length_v / (pi * v)),  # c_v
-        sigma_w * math.sqrt(2.0 * length_w / (pi * v)),  # c_w
-        # c_p. math.pow, not **: between C doubles Cython's ** may round the last bit differently.
-        (sigma_w * math.sqrt(0.8 / v) * math.pow(pi / (4.0 * b), 1.0 / 6.0)
-         / math.pow(2.0 * length_w, 1.0 / 3.0)),
+        sigma_u * libm.sqrt(2.0 * length_u / (pi * v)),  # c_u
+        sigma_v * libm.sqrt(2.0 * length_v / (pi * v)),  # c_v
+        sigma_w * libm.sqrt(2.0 * length_w / (pi * v)),  # c_w
+        # c_p. pow, not **: between C doubles Cython's ** may round the last bit differently.
+        (sigma_w * libm.sqrt(0.8 / v) * libm.pow(pi / (4.0 * b), 1.0 / 6.0)
+         / libm.pow(2.0 * length_w, 1.0 / 3.0)),
     )
 
 
@@ -330,7 +331,7 @@ def _tustin(filters, h: float) -> tuple:
     c_w: float; c_p: float  # noqa: E702
     k_u: float; k_v: float; k_w: float; k_p: float; k_r: float; noise: float  # noqa: E702
     t_u, t_v, t_w, t_p, t_r, c_u, c_v, c_w, c_p = filters
-    noise = math.sqrt(math.pi / h)
+    noise = libm.sqrt(math.pi / h)
     a_u, k_u = _lag(t_u, h)
     a_v, k_v = _lag(t_v, h)
     a_w, k_w = _lag(t_w, h)
