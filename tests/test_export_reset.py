@@ -64,31 +64,56 @@ def test_reset_after_a_run_leaves_the_state_of_a_fresh_instance(name):
     assert after_second_reset == instantiated
 
 
-@pytest.mark.parametrize("name", list(FMU_FOLDERS))
-def test_attributes_made_after_instantiation_are_removed(name, monkeypatch):
-    """A facade may make attributes at initialisation that its constructor did not: fmi2Reset
-    removes them, where restoring the values alone would leave them behind (and a later
-    fmi2GetFMUstate would carry them). No facade of the suite does today, so the test makes one
-    do it: the FMU's Python runs in this interpreter, and its facade class (in the FMU's
-    digest-named package) gets an initialisation that adds an attribute."""
-    fmu = built_fmu(name)
-    with FmuInstance(fmu) as fresh:
-        instantiated = set(_state(fresh))
-        prefix = f"f16sim_{FMU_FOLDERS[name]}_"
-        facades = [getattr(module, name) for module_name, module in list(sys.modules.items())
-                   if module_name.startswith(prefix) and module_name.endswith(".fmu")]
+def _make_the_facade_add_an_attribute_at_initialisation(name: str, monkeypatch) -> None:
+    """No facade of the suite makes attributes at initialisation that its constructor did not; a
+    test of their removal makes one do it. The FMU's Python runs in this interpreter, and its
+    facade class (in the FMU's digest-named package, loaded once an instance exists) gets an
+    initialisation that adds `made_at_initialisation`."""
+    prefix = f"f16sim_{FMU_FOLDERS[name]}_"
+    facades = [getattr(module, name) for module_name, module in list(sys.modules.items())
+               if module_name.startswith(prefix) and module_name.endswith(".fmu")]
     assert facades, f"no loaded facade module {prefix}<digest>.fmu"
     for facade in facades:
         def initialize_model(self, original=facade.initialize_model):
             original(self)
             self.made_at_initialisation = [1.0, 2.0]
         monkeypatch.setattr(facade, "initialize_model", initialize_model)
+
+
+@pytest.mark.parametrize("name", list(FMU_FOLDERS))
+def test_attributes_made_after_instantiation_are_removed(name, monkeypatch):
+    """A facade may make attributes at initialisation that its constructor did not: fmi2Reset
+    removes them, where restoring the values alone would leave them behind (and a later
+    fmi2GetFMUstate would carry them)."""
+    fmu = built_fmu(name)
+    with FmuInstance(fmu) as fresh:
+        instantiated = set(_state(fresh))
+        _make_the_facade_add_an_attribute_at_initialisation(name, monkeypatch)
     with FmuInstance(fmu) as instance:
         instance.initialize(parameters=PARAMETERS[name])
         _steps(instance, 5)
         assert set(_state(instance)) - instantiated == {"made_at_initialisation"}
         instance.slave.reset()
         assert set(_state(instance)) == instantiated
+
+
+@pytest.mark.parametrize("name", list(FMU_FOLDERS))
+def test_a_state_from_before_initialisation_is_set_exactly(name, monkeypatch):
+    """fmi2SetFMUstate of a state taken right after instantiation, after a run: the instance holds
+    that state again, attribute for attribute, the attribute made since removed (the frame's
+    _set_fmu_state; setting the saved values alone would leave it)."""
+    fmu = built_fmu(name)
+    with FmuInstance(fmu) as fresh:
+        instantiated = _state(fresh)
+        _make_the_facade_add_an_attribute_at_initialisation(name, monkeypatch)
+    with FmuInstance(fmu) as instance:
+        saved = instance.slave.getFMUstate()
+        instance.initialize(parameters=PARAMETERS[name])
+        _steps(instance, 5)
+        assert "made_at_initialisation" in _state(instance)
+        instance.slave.setFMUstate(saved)
+        instance.slave.freeFMUstate(saved)
+        assert _state(instance) == instantiated
 
 
 @pytest.mark.parametrize("name", ["Environment", "Sensors", "Airframe"])

@@ -223,7 +223,12 @@ class SuiteSlave(Fmi2Slave):
         if state.get("fmu") != type(self).__name__:
             raise ValueError(f"an FMU state of {state.get('fmu')!r} cannot be set in "
                              f"{type(self).__name__}")
-        vars(self).update(copy.deepcopy(state["attributes"]))
+        attributes = copy.deepcopy(state["attributes"])
+        # Exactly the saved state: an attribute made since it was taken (a core built at
+        # initialisation, when the state is from before) goes, as it was not there then.
+        for name in [k for k in vars(self) if k not in self._frame_attributes and k not in attributes]:
+            delattr(self, name)
+        vars(self).update(attributes)
 
     # Serialised with pickle, not JSON: the state holds numpy arrays and Generators, which pickle
     # restores bit for bit. The bytes name the digest-named package of this build (fmus/build.py),
@@ -263,8 +268,10 @@ def _import_from_this_extraction(resources: str | None) -> None:
         return
     base = os.path.join(resources, root)
     for name, module in list(sys.modules.items()):
+        if not (name == root or name.startswith(root + ".")):  # first: cheap, and most modules fail it
+            continue
         path = getattr(module, "__path__", None)
-        if (name == root or name.startswith(root + ".")) and isinstance(path, list):
+        if isinstance(path, list):
             folder = os.path.join(base, *name.split(".")[1:])
             if folder not in path:
                 path.insert(0, folder)
