@@ -1,6 +1,6 @@
 """Monte Carlo campaign throughput: runs per minute serially, on 1 and on 2 local Dask workers.
 
-    python benchmarks/bench_campaign.py [--runs 8] [--repeats 5] [--duration 10]
+    python benchmarks/bench_campaign.py [--runs 24] [--repeats 5] [--duration 10]
 
 The bundled campaign scenario (monte-carlo-elevator-doublet: trim, doublet, moderate turbulence,
 dispersed mass, inertia and stability, drawn seeds) with `--duration` s of flight per run. Both
@@ -61,7 +61,10 @@ def time_breakdown(results: list, flight: float) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=8, help="runs per campaign")
+    # 24: a run of 10 s now takes about 0.16 s, and a campaign has a fixed cost of about 0.1 s
+    # (the first runs scheduled, the last worker's tail), which 8 runs no longer outweigh: 2 workers
+    # then give 1.75x one, against 1.88x with 24 (docs/campaign.md).
+    parser.add_argument("--runs", type=int, default=24, help="runs per campaign (default 24)")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--duration", type=float, default=10.0, help="s of flight per run")
     args = parser.parse_args()

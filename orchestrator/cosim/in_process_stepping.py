@@ -8,7 +8,8 @@ from the facade's attribute into the bus as fmi2GetReal reads it: the same value
 bit-identical to the same FMUs through FMI (tests/test_master.py).
 
 This module is compiled with the physics kernels where they are (fmus/kernels.py,
-IN_PROCESS_MODULES; the same source, plain Python otherwise): its loops then run in C.
+IN_PROCESS_MODULES; the same source, plain Python otherwise): its loops then run in C, with the
+types of in_process_stepping.pxd.
 """
 from __future__ import annotations
 
@@ -26,11 +27,13 @@ def step_all(components: tuple, source: list, bus: list, t: float, h: float, rec
     for k in range(len(components)):
         facade, namespace, log, input_names, input_sources, live, outputs = components[k]
         for i in range(len(input_names)):
-            namespace[input_names[i]] = source[input_sources[i]]
+            position = input_sources[i]  # a C integer where compiled (in_process_stepping.pxd)
+            namespace[input_names[i]] = source[position]
         if not facade.do_step(t, h):
             return k
         log.clear()
         names, positions = outputs if recorded else live
         for i in range(len(names)):
-            bus[positions[i]] = namespace[names[i]]
+            position = positions[i]
+            bus[position] = namespace[names[i]]
     return -1
