@@ -27,10 +27,10 @@
  *   instance dictionary (as its get_real does), without a Python call per FMI call; a name not
  *   in that dictionary falls back to getattr/setattr.
  * - fmi2DoStep calls do_step with the method name interned once and the arguments on the stack.
- * - fmi2Reset restores the FMU state taken at the end of fmi2Instantiate (the state the FMU's
+ * - fmi2Reset sets the FMU state taken at the end of fmi2Instantiate (the state the FMU's
  *   fmi2GetFMUstate gives; the FMUs declare canGetAndSetFMUstate, so it is the whole dynamic
- *   content of the slave) and removes the attributes the slave has gained since (its physics core,
- *   built at initialisation): the slave is then what its constructor left, without running the
+ *   content of the slave, and setting it removes the attributes the slave has gained since, such
+ *   as its physics core): the slave is then what its constructor left, without running the
  *   constructor again (declaring every variable again cost 1-4 ms per FMU).
  */
 #define PY_SSIZE_T_CLEAN
@@ -69,7 +69,6 @@ typedef struct {
     size_t n_real_names;
     PyObject* slave_dict;  /* the slave's instance dictionary (new reference), with real_names */
     PyObject* instantiated_state;  /* _get_fmu_state() right after construction, or NULL */
-    PyObject* instantiated_names;  /* the instance dictionary's keys then (a frozenset), or NULL */
     double last_successful_time;
     int wants_to_terminate;
 } Instance;
@@ -277,48 +276,26 @@ static int direct_real_access(const Instance* inst, const fmi2ValueReference vr[
     return 1;
 }
 
-static void clear_instantiated_state(Instance* inst)
-{
-    Py_CLEAR(inst->instantiated_state);
-    Py_CLEAR(inst->instantiated_names);
-}
-
-/* What fmi2Reset restores (restore_instantiated_state): the slave's FMU state and the names in its
- * instance dictionary, taken right after construction. If the state cannot be taken (a slave
- * holding an object that cannot be copied), neither is kept and fmi2Reset constructs a new slave. */
+/* What fmi2Reset restores (restore_instantiated_state): the slave's FMU state taken right after
+ * construction. If it cannot be taken (a slave holding an object that cannot be copied, or one
+ * without the frame's _get_fmu_state), none is kept and fmi2Reset constructs a new slave. */
 static void take_instantiated_state(Instance* inst)
 {
-    clear_instantiated_state(inst);
-    PyObject* attributes = PyObject_GenericGetDict(inst->slave, NULL);
-    inst->instantiated_state = attributes ? PyObject_CallMethod(inst->slave, "_get_fmu_state", NULL) : NULL;
-    inst->instantiated_names = inst->instantiated_state ? PyFrozenSet_New(attributes) : NULL;
-    Py_XDECREF(attributes);
-    if (inst->instantiated_names == NULL) {
-        clear_instantiated_state(inst);
+    Py_CLEAR(inst->instantiated_state);
+    inst->instantiated_state = PyObject_CallMethod(inst->slave, "_get_fmu_state", NULL);
+    if (inst->instantiated_state == NULL)
         PyErr_Clear();
-    }
 }
 
-/* fmi2Reset: the slave back to what its constructor left. The attributes it gained since (the
- * physics core and whatever else initialisation and the steps created) are deleted, then the FMU
- * state of that moment is set (a copy: it can be restored again). The attributes the frame and
- * pythonfmu keep outside the FMU state (the variable registry, the log queue) are not changed
- * after construction. 0 with a Python error set if any of it fails. */
+/* fmi2Reset: the slave back to what its constructor left, by setting the FMU state of that moment
+ * (the frame's _set_fmu_state sets a copy, so it can be restored again, and removes the attributes
+ * made since: the physics core and whatever else initialisation and the steps created). The
+ * attributes the frame and pythonfmu keep outside the FMU state (the variable registry, the log
+ * queue) are not changed after construction. 0 with a Python error set if it fails. */
 static int restore_instantiated_state(Instance* inst)
 {
-    PyObject* attributes = PyObject_GenericGetDict(inst->slave, NULL);
-    PyObject* names = attributes ? PyDict_Keys(attributes) : NULL;  /* a copy: we delete from the dict */
-    int ok = names != NULL;
-    for (Py_ssize_t i = 0; ok && i < PyList_GET_SIZE(names); i++) {
-        PyObject* name = PyList_GET_ITEM(names, i);
-        int known = PySet_Contains(inst->instantiated_names, name);
-        ok = known == 1 || (known == 0 && PyDict_DelItem(attributes, name) == 0);
-    }
-    PyObject* result = ok ? PyObject_CallMethod(inst->slave, "_set_fmu_state", "(O)", inst->instantiated_state)
-                          : NULL;
+    PyObject* result = PyObject_CallMethod(inst->slave, "_set_fmu_state", "(O)", inst->instantiated_state);
     Py_XDECREF(result);
-    Py_XDECREF(names);
-    Py_XDECREF(attributes);
     return result != NULL;
 }
 
@@ -475,7 +452,7 @@ static fmi2Component instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2
                  (executable && PyUnicode_Check(executable)) ? PyUnicode_AsUTF8(executable) : "?");
         fail(inst, "fmi2Instantiate", advice);
         flush_log(inst);
-        clear_instantiated_state(inst);
+        Py_CLEAR(inst->instantiated_state);
         Py_XDECREF(inst->slave_class);
         Py_XDECREF(inst->slave);
         Py_XDECREF(inst->log_queue);
@@ -495,7 +472,7 @@ static void free_instance(fmi2Component c)
     if (!python_gone()) {
         PyGILState_STATE gil = PyGILState_Ensure();
         clear_real_names(inst);
-        clear_instantiated_state(inst);
+        Py_CLEAR(inst->instantiated_state);
         Py_XDECREF(inst->strings);
         Py_XDECREF(inst->log_queue);
         Py_XDECREF(inst->slave);
