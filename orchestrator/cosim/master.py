@@ -118,9 +118,14 @@ _SET_OR_GET_REAL = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_voi
 _DO_STEP = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int)
 
 
+def _address(function) -> int:
+    """The address of the shared library's function behind fmpy's ctypes binding."""
+    return ctypes.cast(function, ctypes.c_void_p).value
+
+
 def _raw(function, prototype):
     """The shared library's function behind fmpy's ctypes binding, with `prototype`'s argtypes."""
-    return prototype(ctypes.cast(function, ctypes.c_void_p).value)
+    return prototype(_address(function))
 
 
 class FmiComponent:
@@ -178,9 +183,8 @@ class FmiComponent:
         out_refs_at, outputs_at = ctypes.addressof(out_refs), bus.ctypes.data + wiring.live_first * bus.itemsize
         self._keep = (in_refs, in_values, out_refs, set_real, get_real, do_step, bus, sources)
         # The same calls for the C stepper (stepping.py), which steps every FMU in one call.
-        address = lambda f: ctypes.cast(f, ctypes.c_void_p).value  # noqa: E731
-        self.calls = FmuCalls(component, address(slave.dll.fmi2SetReal), address(slave.dll.fmi2DoStep),
-                              address(slave.dll.fmi2GetReal), n_in, in_refs_at, sources.ctypes.data,
+        self.calls = FmuCalls(component, _address(slave.dll.fmi2SetReal), _address(slave.dll.fmi2DoStep),
+                              _address(slave.dll.fmi2GetReal), n_in, in_refs_at, sources.ctypes.data,
                               in_values_at, out_refs_at, len(wiring.live), len(wiring.outputs),
                               wiring.live_first)
 
@@ -210,9 +214,9 @@ class FmiComponent:
         raise StepFailure(self.name, errors[-1] if errors else f"{call} returned an error status")
 
     def reset(self) -> None:
-        """fmi2Reset: back to the state right after instantiation (the suite's FMUs re-create their
-        model object), ready for another initialize(); the log of the previous run is dropped. The
-        instance keeps its address, so a binding stays valid."""
+        """fmi2Reset: back to the state right after instantiation (the suite's export library sets
+        the FMU state it took then), ready for another initialize(); the log of the previous run is
+        dropped. The instance keeps its address, so a binding stays valid."""
         self.instance.messages.clear()
         try:
             self.instance.slave.reset()
@@ -682,7 +686,7 @@ def _stepper(plan: RunPlan, components: dict[str, Component], bus: Bus
                 ordered[failed].refused()
         return step, f"in-process, {IN_PROCESS_STEPPING}"
     stepping = (Stepping(False, "stepping = 'python' asked for") if not plan.native_stepping
-                else Stepping(False, "in-process") if in_process else stepper_library()[0])
+                else stepper_library()[0])  # FMUs through FMI here: in-process returned above
     if stepping.native:
         native = SystemStepper([c.calls for c in ordered], bus, plan.jacobi)
         native_step, system = native.step_all, native.address
