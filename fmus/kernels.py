@@ -3,10 +3,11 @@
 There is one source of the physics, the readable Python of the FMU folders. The modules that run
 every step (KERNEL_MODULES: the airframe's derivative and RK4 step, the Dryden filters, the ISA,
 the IMU chain, the actuator channels, the delay line) are compiled as they are by Cython into C
-extension modules; `float` annotations in them become C doubles, and the classes declared in a
-Cython declarations file beside their module (common/delay.pxd, sensors/core.pxd,
-actuators/core.pxd: the delay line, the IMU axis, the actuator channel) become extension types
-with C fields; nothing else changes. Where the compiled module is not there, Python imports the .py
+extension modules; `float` annotations in them become C doubles, and the classes and functions
+declared in a Cython declarations file beside their module (the `.pxd` files of the FMU folders:
+the airframe model, the IMU, the actuator system, the environment model and the delay line, with
+their parts; docs/kernels.md) become extension types with C fields and C functions; nothing else
+changes. Where the compiled module is not there, Python imports the .py
 beside it: the plain path is the same code.
 
 Same numbers on both paths: Cython keeps Python's order of operations and IEEE double arithmetic,
@@ -43,6 +44,7 @@ import tempfile
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 FMUS_DIR = Path(__file__).resolve().parent
 ENVIRONMENT_VARIABLE = "F16SIM_KERNELS"
@@ -61,9 +63,7 @@ KERNEL_MODULES: dict[str, tuple[str, ...]] = {
 
 # Modules outside fmus/ compiled by the same rules for in-process use only (paths relative to the
 # f16sim package, the parent of fmus/): the monolithic master's per-step loop over the facades.
-IN_PROCESS_MODULES: dict[str, str] = {
-    "orchestrator.cosim.in_process_stepping": "orchestrator/cosim/in_process_stepping.py",
-}
+IN_PROCESS_MODULES: tuple[str, ...] = ("orchestrator/cosim/in_process_stepping.py",)
 
 # Python semantics kept: language level 3, Python division (ZeroDivisionError, float results),
 # bounds and wrap-around checks as in Python; `binding` keeps functions introspectable and picklable.
@@ -173,16 +173,30 @@ def _cached_path(module: str, source: Path, cache: Path | None = None) -> Path:
     return cache / _module_digest(module, source) / (module.rpartition(".")[2] + suffix)
 
 
-def compiled_module(module: str, source: Path, cache: Path | None = None) -> Path:
-    """The extension module `module` (dotted name) compiled from `source`, from the cache or built
-    into it now (concurrent builders race safely: the last atomic rename wins, all equal)."""
-    cache = Path(cache) if cache else cache_directory()
-    target = _cached_path(module, source, cache)
+def _module_name(package: str, relative: str) -> str:
+    """The dotted name of the module at path `relative` (a/b.py) in `package`: package.a.b."""
+    return f"{package}.{relative[:-3].replace('/', '.')}"
+
+
+def built_once(target: Path, build: Callable[[Path], Path]) -> Path:
+    """`target` if it is built already; else `build(stage)` makes it in a fresh staging folder
+    beside it and returns the file, which is moved into place in one atomic rename (concurrent
+    builders race safely: the last rename wins, all equal). The kernels and the master's C stepper
+    (orchestrator/cosim/stepping.py) are cached so."""
     if target.is_file():
         return target
-    cache.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=cache, prefix=".compile-") as tmp:
-        stage = Path(tmp)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=target.parent, prefix=".compile-") as stage:
+        os.replace(build(Path(stage)), target)
+    return target
+
+
+def compiled_module(module: str, source: Path, cache: Path | None = None) -> Path:
+    """The extension module `module` (dotted name) compiled from `source`, from the cache or built
+    into it now (built_once)."""
+    target = _cached_path(module, source, cache)
+
+    def build(stage: Path) -> Path:
         c_file = stage / "module.c"
         # The source at its package path (a/b/c.py for a.b.c): Cython looks for the declarations
         # of a package module there, and names the file so in tracebacks.
@@ -205,9 +219,9 @@ def compiled_module(module: str, source: Path, cache: Path | None = None) -> Pat
             if done.returncode != 0:
                 raise KernelError(f"compiling the kernel {module} failed:\n{' '.join(command)}\n"
                                   f"{(done.stderr or done.stdout).strip()}")
-        target.parent.mkdir(exist_ok=True)
-        os.replace(stage / target.name, target)
-    return target
+        return stage / target.name
+
+    return built_once(target, build)
 
 
 def compiled_modules(sources: dict[str, Path]) -> dict[str, Path]:
@@ -226,7 +240,7 @@ def compile_fmu_package(package_dir: Path, package: str, folder: str, choice: st
         return Kernels(PLAIN, reason=reason)
     if not KERNEL_MODULES.get(folder):
         return Kernels(PLAIN, reason="it has no compiled kernel modules")
-    sources = {f"{package}.{relative[:-3].replace('/', '.')}": package_dir / relative
+    sources = {_module_name(package, relative): package_dir / relative
                for relative in KERNEL_MODULES.get(folder, ())}
     try:
         built = compiled_modules(sources)  # all or nothing: no half-compiled FMU
@@ -270,9 +284,9 @@ def use_in_process(choice: str | None = None) -> Kernels:
         return _IN_PROCESS
     parent = __name__.rpartition(".")[0]  # f16sim.fmus
     relatives = sorted({r for modules in KERNEL_MODULES.values() for r in modules})
-    sources = {f"{parent}.{r[:-3].replace('/', '.')}": FMUS_DIR / r for r in relatives}
+    sources = {_module_name(parent, r): FMUS_DIR / r for r in relatives}
     root = parent.rpartition(".")[0]  # f16sim
-    sources.update({f"{root}.{name}": FMUS_DIR.parent / path for name, path in IN_PROCESS_MODULES.items()})
+    sources.update({_module_name(root, r): FMUS_DIR.parent / r for r in IN_PROCESS_MODULES})
     missing = [name for name, source in sources.items() if not _cached_path(name, source).is_file()]
     if missing:  # a pause of half a minute on a 2-core machine deserves a word
         print(f"f16sim: compiling {len(missing)} physics kernel modules (once per source version; "

@@ -81,9 +81,9 @@ def test_the_c_stepper_makes_the_runs_of_the_per_fmu_python_calls_bit_for_bit(fm
 
 
 def test_without_a_c_compiler_the_master_steps_through_python_and_says_why(fmu_paths, monkeypatch):
-    """The tested fallback of the C stepper: no compiler found -> the Python path, the run's
-    `stepping` names the reason and the numbers are those of the stepper; F16SIM_KERNELS=compiled
-    then refuses in one line naming what is missing."""
+    """The tested fallback of the C stepper: no compiler found, or one that fails -> the Python
+    path, the run's `stepping` names the reason and the numbers are those of the stepper;
+    F16SIM_KERNELS=compiled then refuses in one line naming what is missing."""
     reference = fly(short("document", 0.3), fmu_paths, "fmi")
     monkeypatch.setattr(stepping, "_LIBRARY", None)
     monkeypatch.setattr(kernels, "c_compiler", lambda: None)
@@ -92,6 +92,13 @@ def test_without_a_c_compiler_the_master_steps_through_python_and_says_why(fmu_p
     assert fallback.stepping == "Python per-FMU calls (no C compiler found)"
     for name in reference.signals:
         assert np.array_equal(fallback.signals[name], reference.signals[name]), name
+    # A compiler that fails (here one that says nothing): the Python path too, saying so.
+    monkeypatch.setattr(stepping, "_LIBRARY", None)
+    monkeypatch.setattr(kernels, "c_compiler", lambda: "/bin/false")
+    failing = fly(short("document", 0.3), fmu_paths, "fmi")
+    assert failing.stepping == ("Python per-FMU calls (compiling the master's stepper failed: "
+                                "/bin/false exited with 1)")
+    monkeypatch.setattr(kernels, "c_compiler", lambda: None)
     monkeypatch.setattr(stepping, "_LIBRARY", None)
     monkeypatch.setenv("F16SIM_KERNELS", "compiled")
     with pytest.raises(kernels.KernelError, match="stepper cannot be compiled here .*no C compiler found"):

@@ -19,9 +19,7 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
-import os
 import subprocess
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -66,21 +64,21 @@ _LIBRARY: tuple[Stepping, ctypes.PyDLL | None] | None = None
 
 
 def _compiled(compiler: str) -> Path:
-    """The stepper library from the cache, or compiled into it now (atomic: racing builders agree)."""
+    """The stepper library from the kernels' cache, or compiled into it now (kernels.built_once)."""
     digest = hashlib.sha256(SOURCE.read_bytes() + f"\0{compiler}\0{' '.join(C_FLAGS)}".encode()).hexdigest()[:20]
     target = kernels.cache_directory() / digest / "f16sim_stepper.so"
-    if target.is_file():
-        return target
-    target.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=target.parent, prefix=".compile-") as stage:
-        built = Path(stage) / target.name
+
+    def build(stage: Path) -> Path:
+        built = stage / target.name
         done = subprocess.run([compiler, *C_FLAGS, str(SOURCE), "-o", str(built)],
                               capture_output=True, text=True)
         if done.returncode != 0:
+            said = (done.stderr or done.stdout).strip().splitlines()
             raise kernels.KernelError(f"compiling the master's stepper failed: "
-                                      f"{(done.stderr or done.stdout).strip().splitlines()[0]}")
-        os.replace(built, target)
-    return target
+                                      f"{said[0] if said else f'{compiler} exited with {done.returncode}'}")
+        return built
+
+    return kernels.built_once(target, build)
 
 
 def library() -> tuple[Stepping, ctypes.PyDLL | None]:
