@@ -145,7 +145,7 @@ def test_the_c_stepper_is_refused_when_its_structs_and_their_ctypes_mirrors_diff
         assert expected in stepping.layout_difference(compiled, stepping.mirrors_layout(mirrors))
     # A short table (an entry missing at the end) is named too.
     assert stepping.layout_difference(compiled[:-1], stepping.mirrors_layout()).endswith(
-        "stepper.c has nothing, stepping.py f16sim_system.jacobi (offset 40, 4 bytes)")
+        "stepper.c has nothing, stepping.py f16sim_flight.stop_on_nan (offset 152, 4 bytes)")
 
     reference = fly(short("document", 0.3), fmu_paths, "fmi")
     monkeypatch.setattr(stepping, "MIRRORS", {"f16sim_fmu_calls": _mirror(narrow), **systems})

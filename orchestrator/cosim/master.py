@@ -35,17 +35,18 @@ import numpy as np
 
 from ...fmus.common.steps import COMMUNICATION_STEP
 from ...fmus.registry import facade_class
-from . import in_process_stepping  # compiled where the kernels are (this package's __init__)
+from . import fly_block, in_process_stepping  # compiled where the kernels are (this package's __init__)
 from .budget import check_memory, record_need, record_rows
 from .component import Bus, Component, StepFailure, Wiring
 from .fmi_component import FmiComponent
-from .stepping import fmi_stepper
+from .stepping import fmi_flight
 from .system import COMMANDS, BindingError, Connection, SystemDescription, bound_parameters
 
 SCHEMES = ("gauss-seidel", "jacobi")
 step_all = in_process_stepping.step_all
 IN_PROCESS_STEPPING = ("Python step loop" if in_process_stepping.__file__.endswith(".py")
                        else "compiled step loop")
+PROGRESS_STEPS = fly_block.BLOCK_STEPS  # progress is reported after every step k with k % 1000 == 0
 
 
 # -- the in-process component (the FMI one: fmi_component.py) --------------------------------------
@@ -170,8 +171,26 @@ class RunResult:
 
 
 @dataclass(frozen=True)
+class Outside:
+    """The stop test "value below `below` or above `above`" (or equal to either, `inclusive`): a
+    predicate the master's compiled block loops check without calling Python (fly_block.py). A
+    NaN is neither below nor above anything."""
+
+    below: float = -math.inf
+    above: float = math.inf
+    inclusive: bool = False
+
+    def __call__(self, value: float) -> bool:
+        if self.inclusive:
+            return value <= self.below or value >= self.above
+        return value < self.below or value > self.above
+
+
+@dataclass(frozen=True)
 class StopCondition:
-    """Stop the run when `predicate(value)` holds for the output `signal` ("Component.variable")."""
+    """Stop the run when `predicate(value)` holds for the output `signal` ("Component.variable").
+    An `Outside` predicate is checked inside the block loop; any other callable is called from
+    Python after every step (the run then flies one step per block)."""
 
     signal: str
     predicate: Callable[[float], bool]
@@ -259,6 +278,7 @@ class RunPlan:
     command_names: tuple[str, ...]
     command_functions: tuple[Callable[[float], float], ...]
     varying_commands: tuple[int, ...]  # the commands (bus positions) not constant: set every step
+    command_vectors: tuple  # per varying command, its profile of a time array (numpy), or None
     wiring: dict[str, Wiring]
     bus_position: dict[tuple[str, str], int]  # (component or Commands, output) -> bus position
     signal_names: tuple[str, ...]  # the record block's columns
@@ -315,8 +335,22 @@ class RunPlan:
         # A profile that says it is constant (scenario/profiles.py) is written once, at t0.
         varying = tuple(i for i, n in enumerate(command_names)
                         if getattr(commands[n], "constant", None) is None)
-        return cls(order, connections, command_names, functions, varying, wiring, position,
+        # A profile that gives its values at many times at once (scenario/profiles.py), each
+        # bit-identical to its value at one time, is evaluated for a whole block in one call.
+        vectors = tuple(getattr(commands[command_names[i]], "vector", None) for i in varying)
+        return cls(order, connections, command_names, functions, varying, vectors, wiring, position,
                    signal_names, record_sources, checks, **settings)
+
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+        """The stop checks as the block loops' data (bus positions, below, above, inclusive), or
+        None when one of them is a Python predicate (not an Outside)."""
+        if not all(isinstance(p, Outside) for _, p, _ in self.checks):
+            return None
+        return (np.array([i for i, _, _ in self.checks], dtype=np.intp),
+                np.array([p.below for _, p, _ in self.checks], dtype=float),
+                np.array([p.above for _, p, _ in self.checks], dtype=float),
+                np.array([p.inclusive for _, p, _ in self.checks], dtype=np.int8))
 
     @property
     def bus_size(self) -> int:
@@ -340,46 +374,34 @@ class RunPlan:
 class _Recording:
     """The record block, allocated once for the whole run: one row per signal, and the time row
     (budget.record_need), so that each signal is one contiguous array, given to the RunResult
-    without a copy. A sample is gathered from the bus (every component has written all its
-    outputs there) into a row of a small buffer, which is moved into the block BUFFER_ROWS
-    samples at a time: storing a sample writes one contiguous row, as a row-major block would."""
-
-    BUFFER_ROWS = 256
+    without a copy. Sample n is column n, written from the bus by the block loops (fly_block.py,
+    stepper.c's f16sim_fly) or here (`store`: the first sample and one off the grid);
+    `state[fly_block.ROWS]` counts the samples, shared with the block loops."""
 
     def __init__(self, n_rows: int, sources: np.ndarray, list_bus: bool):
         # np.empty: the memory of rows never written (a run that stops early) is never touched.
         self.block = np.empty((len(sources) + 1, n_rows))  # row 0: time
-        self.rows = 0  # samples in the block
-        self.buffer = np.empty((self.BUFFER_ROWS, len(sources)))
-        self.buffer_times = np.empty(self.BUFFER_ROWS)
-        self.buffered = 0
-        self._sources = sources
-        self._gather = _getter(itemgetter, sources.tolist()) if list_bus else None
+        self.state = np.zeros(3, dtype=np.intp)  # fly_block.STEP, ROWS, DETAIL
+        self.sources = sources
+        self.gather = (_getter(itemgetter, sources.tolist()) if list_bus
+                       else lambda bus: bus.take(sources)) if len(sources) else None
+
+    @property
+    def rows(self) -> int:
+        return int(self.state[fly_block.ROWS])
 
     def store(self, t: float, bus: Bus) -> None:
-        row = self.buffered
-        if row == self.BUFFER_ROWS:
-            self._flush()
-            row = 0
-        self.buffer_times[row] = t
-        if self._gather is not None:
-            self.buffer[row] = self._gather(bus)
-        elif len(self._sources):
-            bus.take(self._sources, out=self.buffer[row])
-        self.buffered = row + 1
-
-    def _flush(self) -> None:
-        first, n = self.rows, self.buffered
-        self.block[0, first:first + n] = self.buffer_times[:n]
-        self.block[1:, first:first + n] = self.buffer[:n].T
-        self.rows, self.buffered = first + n, 0
+        row = self.rows
+        self.block[0, row] = t
+        if self.gather is not None:
+            self.block[1:, row] = self.gather(bus)
+        self.state[fly_block.ROWS] = row + 1
 
     def nan_in_last_row(self) -> np.ndarray:
-        return np.flatnonzero(np.isnan(self.buffer[self.buffered - 1]))
+        return np.flatnonzero(np.isnan(self.block[1:, self.rows - 1]))
 
     def finished(self) -> tuple[np.ndarray, np.ndarray]:
         """(times, signals as rows): every sample stored, views of the block."""
-        self._flush()
         return self.block[0, :self.rows], self.block[1:, :self.rows]
 
 
@@ -432,53 +454,74 @@ class _Outcome:
 
 def _loop(plan: RunPlan, components: dict[str, Component], bus: Bus,
           recording: _Recording) -> _Outcome:
-    """Step from the initial state to the end or to a stop; every recorded row is kept."""
+    """Step from the initial state to the end or to a stop; every recorded row is kept.
+
+    The steps are flown in blocks (fly_block.py): the varying commands of a block evaluated first,
+    then its steps without a return to Python unless one stops, fails or is interrupted. A block
+    ends after every step k with k % PROGRESS_STEPS == 0, where progress is reported. With a stop
+    check that is a Python predicate, every block is one step and the checks are made here."""
     t0, h, n_steps, decimation = plan.start_time, plan.step, plan.n_steps, plan.decimation
-    varying_commands = [(i, plan.command_functions[i]) for i in plan.varying_commands]
-    checks = plan.checks
-    # A stop condition is given the value as a Python float: on a numpy scalar (bus[i] of the
-    # FMI bus) a predicate's abs() and comparisons cost 3-4 times as much.
-    value_at = bus.item if isinstance(bus, np.ndarray) else bus.__getitem__
+    bounds = plan.bounds
+    python_checks = plan.checks if bounds is None else ()
+    block_steps = 1 if python_checks else PROGRESS_STEPS
+    commands = np.zeros((block_steps, len(plan.varying_commands)))
+    interrupted = np.zeros(1, dtype=np.intc)  # set by the SIGINT handler (_CtrlC), read every step
     # Bound after initialisation (an in-process component re-binds when it is reset).
-    step, stepping = _stepper(plan, components, bus)
+    fly, refuse, stepping = _flight(plan, components, bus, recording, commands, interrupted,
+                                    bounds if bounds is not None else _NO_CHECKS)
+    if python_checks:
+        stepping += ", stop checks in Python every step"
     readers = [components[name].read_outputs for name in plan.order]
-    stop_on_nan, progress = plan.stop_on_nan, plan.progress
-    store = recording.store
+    value_at = bus.item if isinstance(bus, np.ndarray) else bus.__getitem__
+    progress, state = plan.progress, recording.state
+    fill = _command_filler(plan, commands)
 
     def store_off_grid(t: float) -> None:
         """A sample after a step not recorded: the outputs only recorded are read first."""
         for read_outputs in readers:
             read_outputs()
-        store(t, bus)
+        recording.store(t, bus)
 
-    store(t0, bus)
+    recording.store(t0, bus)
     t = t0
     stop_reason, failed = "completed", False
     wall_start = time.perf_counter()
     k = 0
-    interrupt = _CtrlC()
+    interrupt = _CtrlC(interrupted)
     try:
-        for k in range(n_steps):
-            if interrupt.pressed:
+        first = 0
+        while first < n_steps:
+            # the next block ends after the next step k with k % PROGRESS_STEPS == 0
+            last = min(n_steps, first + 1 if python_checks else first - (first - 1) % block_steps + block_steps)
+            fill(first, last)
+            try:
+                outcome = fly(first, last)
+            except BaseException:  # raised inside a step: the run was at step state[STEP]
+                k = int(state[fly_block.STEP])
+                t = t0 + k * h
+                raise
+            k = int(state[fly_block.STEP])
+            if outcome == fly_block.DONE:
+                k = last - 1
+                t = t0 + last * h
+            elif outcome == fly_block.INTERRUPTED:
+                t = t0 + k * h if k else t0
                 raise KeyboardInterrupt
-            t = t0 + k * h
-            for i, command in varying_commands:
-                bus[i] = command(t)
-            recorded = (k + 1) % decimation == 0
-            step(t, h, recorded)
-            t = t0 + (k + 1) * h
-            if recorded:
-                store(t, bus)
-                if stop_on_nan:
+            elif outcome == fly_block.FAILED:
+                t = t0 + k * h
+                refuse(int(state[fly_block.DETAIL]))  # raises the component's StepFailure
+            else:
+                t = t0 + (k + 1) * h
+                if outcome == fly_block.NAN:
                     bad = recording.nan_in_last_row()
-                    if len(bad):
-                        raise _Stop(f"NaN in {', '.join(plan.signal_names[j] for j in bad[:5])}",
-                                    recorded=True)
-            for i, predicate, reason in checks:
+                    raise _Stop(f"NaN in {', '.join(plan.signal_names[j] for j in bad[:5])}", recorded=True)
+                raise _Stop(plan.checks[int(state[fly_block.DETAIL])][2], recorded=(k + 1) % decimation == 0)
+            for i, predicate, reason in python_checks:
                 if predicate(value_at(i)):
-                    raise _Stop(reason, recorded=recorded)
-            if progress is not None and k % 1000 == 0:
+                    raise _Stop(reason, recorded=(k + 1) % decimation == 0)
+            if progress is not None and k % PROGRESS_STEPS == 0:
                 progress((k + 1) / n_steps)
+            first = last
         if n_steps % decimation:
             store_off_grid(t)
     except _Stop as stop:
@@ -495,23 +538,79 @@ def _loop(plan: RunPlan, components: dict[str, Component], bus: Bus,
                     stepping)
 
 
-def _stepper(plan: RunPlan, components: dict[str, Component], bus: Bus
-             ) -> tuple[Callable[[float, float, bool], None], str]:
-    """step(t, h, recorded): every component stepped once over [t, t + h] in order, its live
-    outputs (all of them when recorded) on the bus; and what path it takes, in words. In-process:
-    one call of in_process_stepping.step_all for all facades. FMUs through FMI: stepping.py's
-    path, one call into the C stepper, or without it each FMU's calls from Python."""
-    ordered = [components[name] for name in plan.order]
-    if not all(isinstance(c, InProcessComponent) for c in ordered):
-        return fmi_stepper(ordered, bus, plan.jacobi)
-    entries, jacobi = tuple(c.entry for c in ordered), plan.jacobi
+_NO_CHECKS = (np.zeros(0, dtype=np.intp), np.zeros(0), np.zeros(0), np.zeros(0, dtype=np.int8))
 
-    def step(t: float, h: float, recorded: bool) -> None:
-        source = bus.copy() if jacobi else bus  # Jacobi: every input sees the values at t
-        failed = step_all(entries, source, bus, t, h, recorded)
-        if failed >= 0:
-            ordered[failed].refused()
-    return step, f"in-process, {IN_PROCESS_STEPPING}"
+
+def _command_filler(plan: RunPlan, values: np.ndarray) -> Callable[[int, int], None]:
+    """fill(first, last): row k - first of `values` set to the varying commands of step k, each
+    its profile at t0 + k h (the expression every step's time is), for k in first .. last - 1."""
+    t0, h = plan.start_time, plan.step
+    columns = [(c, plan.command_functions[i], vector)
+               for c, (i, vector) in enumerate(zip(plan.varying_commands, plan.command_vectors))]
+
+    def fill(first: int, last: int) -> None:
+        n = last - first
+        times = None
+        for c, function, vector in columns:
+            if vector is not None:
+                if times is None:
+                    times = t0 + np.arange(first, last) * h
+                values[:n, c] = vector(times)
+            else:
+                values[:n, c] = [function(t0 + k * h) for k in range(first, last)]
+    return fill
+
+
+def _flight(plan: RunPlan, components: dict[str, Component], bus: Bus, recording: _Recording,
+            commands: np.ndarray, interrupted: np.ndarray, checks: tuple):
+    """(fly(first, last) -> outcome, refuse(detail), the path in words): the steps of a block
+    flown and checked as fly_block.py says. In-process: fly_block.fly (compiled with the kernels
+    for the list bus) calling in_process_stepping.step_all for all facades. FMUs through FMI:
+    stepping.py's path, stepper.c's f16sim_fly, or without it the plain fly_block.fly making each
+    FMU's calls from Python. refuse(detail) raises the failed component's StepFailure."""
+    ordered = [components[name] for name in plan.order]
+    positions, below, above, inclusive = checks
+    block = dict(t0=plan.start_time, h=plan.step, decimation=plan.decimation,
+                 command_positions=np.array(plan.varying_commands, dtype=np.intp), command_values=commands,
+                 check_positions=positions, below=below, above=above, inclusive=inclusive,
+                 sources=plan.record_sources, block=recording.block, state=recording.state,
+                 interrupted=interrupted, stop_on_nan=plan.stop_on_nan)
+    if not all(isinstance(c, InProcessComponent) for c in ordered):
+        return fmi_flight(ordered, bus, plan.jacobi, _plain_fly_block().fly, **block)
+    loop = fly_block if type(bus) is list else _plain_fly_block()
+    b = block
+    fixed = (step_all, tuple(c.entry for c in ordered), bus, plan.jacobi, b["t0"], b["h"])
+    rest = (b["decimation"], b["command_positions"], commands, positions, below, above, inclusive,
+            b["sources"], recording.gather, recording.block, recording.state, interrupted, b["stop_on_nan"])
+    fly_steps = loop.fly
+
+    def fly(first: int, last: int) -> int:
+        return fly_steps(*fixed, first, last, *rest)
+
+    def refuse(detail: int) -> None:
+        ordered[detail].refused()
+    described = f"in-process, {IN_PROCESS_STEPPING}"
+    if loop is not fly_block and fly_block.COMPILED:
+        described += ", Python block loop"
+    return fly, refuse, described
+
+
+_PLAIN = []
+
+
+def _plain_fly_block():
+    """fly_block.py as plain Python, also where the kernels compiled it (the compiled loop takes
+    the in-process list bus only)."""
+    if not fly_block.COMPILED:
+        return fly_block
+    if not _PLAIN:
+        import importlib.util
+        spec = importlib.util.spec_from_file_location(f"{__package__}._plain_fly_block",
+                                                      Path(__file__).with_name("fly_block.py"))
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        _PLAIN.append(module)
+    return _PLAIN[0]
 
 
 def _result(plan: RunPlan, components: dict[str, Component], recording: _Recording,
@@ -532,14 +631,17 @@ class _CtrlC:
 
     Python raises KeyboardInterrupt wherever the main thread is when SIGINT arrives: in an FMU
     instance, that is inside its Python code, called from its native library, which then fails the
-    FMI call mid-step. This handler only notes the signal; the loop stops at the next step boundary
-    with every component whole, and the run ends "interrupted" like any other stop, keeping what it
+    FMI call mid-step. This handler only notes the signal, also in `flag`, which the block loops
+    read before every step (fly_block.py; Python runs the handler inside a Python FMU's step, or
+    at the latest when the block returns); the loop stops at the next step boundary with every
+    component whole, and the run ends "interrupted" like any other stop, keeping what it
     recorded. Installed only in the main thread (signal handlers cannot be set elsewhere, e.g. in a
     Dask worker's task thread); a second Ctrl-C raises KeyboardInterrupt at once, as usual.
     """
 
-    def __init__(self):
+    def __init__(self, flag: np.ndarray):
         self.pressed = False
+        self._flag = flag  # the block loops' view of `pressed` (fly_block.py)
         self._installed = threading.current_thread() is threading.main_thread()
         if self._installed:
             self._previous = signal.signal(signal.SIGINT, self._note)
@@ -548,6 +650,7 @@ class _CtrlC:
         if self.pressed:
             raise KeyboardInterrupt
         self.pressed = True
+        self._flag[0] = 1
 
     def restore(self) -> None:
         if self._installed:

@@ -9,6 +9,9 @@
  * Gauss-Seidel: inputs are gathered from the bus as the FMUs before have just written it.
  * Jacobi: the bus is copied first and every input is gathered from the copy (the values at t).
  *
+ * f16sim_fly flies a block of such steps without returning to the master: the C twin of
+ * fly_block.py (its docstring says what a block does, step by step), on the FMI path's bus.
+ *
  * Only FMI 2.0 functions of the FMUs are called, through the pointers their host (fmpy) loaded:
  * nothing here depends on how an FMU is built. No Python API: a plain C library.
  */
@@ -50,9 +53,37 @@ typedef struct {
     int jacobi;
 } f16sim_system;
 
-/* The layout of the two structs as this compiler lays them out: per struct its name and size,
+/* A block of steps (stepping.py, Flight; fly_block.py names every field's meaning). */
+typedef struct {
+    double t0;
+    double h;
+    ptrdiff_t first;               /* steps first .. last - 1 */
+    ptrdiff_t last;
+    ptrdiff_t decimation;
+    size_t n_commands;
+    const ptrdiff_t *command_positions;
+    const double *command_values;  /* per step from `first`, n_commands values */
+    size_t n_checks;
+    const ptrdiff_t *check_positions;
+    const double *below;
+    const double *above;
+    const signed char *inclusive;
+    size_t n_columns;              /* signals recorded */
+    const ptrdiff_t *sources;      /* their bus positions */
+    double *block;                 /* (1 + n_columns) rows of block_columns samples */
+    size_t block_columns;
+    ptrdiff_t *state;              /* step, samples in the block, detail (fly_block.py) */
+    const volatile int *interrupted;
+    int stop_on_nan;
+} f16sim_flight;
+
+/* Outcomes of f16sim_fly (fly_block.py's) and the positions in `state`. */
+enum { FLY_DONE = 0, FLY_FAILED = 1, FLY_STOPPED = 2, FLY_NAN = 3, FLY_INTERRUPTED = 4 };
+enum { STATE_STEP = 0, STATE_ROWS = 1, STATE_DETAIL = 2 };
+
+/* The layout of the three structs as this compiler lays them out: per struct its name and size,
  * then each field's name, offset and size, in declaration order. stepping.py holds its ctypes
- * mirrors (FmuCalls, SystemCalls) to it before the first step and refuses the stepper if they
+ * mirrors (FmuCalls, SystemCalls, Flight) to it before the first step and refuses the stepper if they
  * differ: a mirror out of step with this file would hand the loop wrong addresses. */
 typedef struct {
     const char *name;
@@ -84,6 +115,27 @@ static const f16sim_layout_entry layout[] = {
     LAYOUT_FIELD(f16sim_system, copy),
     LAYOUT_FIELD(f16sim_system, bus_size),
     LAYOUT_FIELD(f16sim_system, jacobi),
+    LAYOUT_STRUCT(f16sim_flight),
+    LAYOUT_FIELD(f16sim_flight, t0),
+    LAYOUT_FIELD(f16sim_flight, h),
+    LAYOUT_FIELD(f16sim_flight, first),
+    LAYOUT_FIELD(f16sim_flight, last),
+    LAYOUT_FIELD(f16sim_flight, decimation),
+    LAYOUT_FIELD(f16sim_flight, n_commands),
+    LAYOUT_FIELD(f16sim_flight, command_positions),
+    LAYOUT_FIELD(f16sim_flight, command_values),
+    LAYOUT_FIELD(f16sim_flight, n_checks),
+    LAYOUT_FIELD(f16sim_flight, check_positions),
+    LAYOUT_FIELD(f16sim_flight, below),
+    LAYOUT_FIELD(f16sim_flight, above),
+    LAYOUT_FIELD(f16sim_flight, inclusive),
+    LAYOUT_FIELD(f16sim_flight, n_columns),
+    LAYOUT_FIELD(f16sim_flight, sources),
+    LAYOUT_FIELD(f16sim_flight, block),
+    LAYOUT_FIELD(f16sim_flight, block_columns),
+    LAYOUT_FIELD(f16sim_flight, state),
+    LAYOUT_FIELD(f16sim_flight, interrupted),
+    LAYOUT_FIELD(f16sim_flight, stop_on_nan),
 };
 
 /* The layout table and (in *n) its number of entries. */
@@ -121,4 +173,52 @@ int f16sim_step_all(const f16sim_system *s, double t, double h, int recorded)
             return (int)(CALLS_PER_FMU * k + CALL_GET_REAL);
     }
     return -1;
+}
+
+/* Fly the steps f->first .. f->last - 1 of the system (fly_block.py, step by step); return the
+ * outcome, FLY_DONE when every step was flown. */
+__attribute__((visibility("default")))
+int f16sim_fly(const f16sim_system *s, const f16sim_flight *f)
+{
+    ptrdiff_t *state = f->state;
+    ptrdiff_t row = state[STATE_ROWS];
+    for (ptrdiff_t k = f->first; k < f->last; k++) {
+        state[STATE_STEP] = k;
+        if (*f->interrupted)
+            return FLY_INTERRUPTED;
+        double t = f->t0 + (double)k * f->h;
+        const double *commands = f->command_values + (size_t)(k - f->first) * f->n_commands;
+        for (size_t c = 0; c < f->n_commands; c++)
+            s->bus[f->command_positions[c]] = commands[c];
+        int recorded = (k + 1) % f->decimation == 0;
+        int failed = f16sim_step_all(s, t, f->h, recorded);
+        if (failed >= 0) {
+            state[STATE_DETAIL] = failed;
+            return FLY_FAILED;
+        }
+        if (recorded) {
+            double *sample = f->block + row;
+            int nan = 0;
+            sample[0] = f->t0 + (double)(k + 1) * f->h;
+            for (size_t c = 0; c < f->n_columns; c++) {
+                double value = s->bus[f->sources[c]];
+                sample[(c + 1) * f->block_columns] = value;
+                nan |= value != value;
+            }
+            state[STATE_ROWS] = ++row;
+            if (nan && f->stop_on_nan)
+                return FLY_NAN;
+        }
+        for (size_t i = 0; i < f->n_checks; i++) {
+            double value = s->bus[f->check_positions[i]];
+            int hit = f->inclusive[i] ? (value <= f->below[i] || value >= f->above[i])
+                                      : (value < f->below[i] || value > f->above[i]);
+            if (hit) {
+                state[STATE_DETAIL] = (ptrdiff_t)i;
+                return FLY_STOPPED;
+            }
+        }
+    }
+    state[STATE_STEP] = f->last;
+    return FLY_DONE;
 }

@@ -54,9 +54,24 @@ class SystemCalls(ctypes.Structure):
                 ("jacobi", ctypes.c_int)]
 
 
+class Flight(ctypes.Structure):
+    """stepper.c's f16sim_flight: a block of steps (fly_block.py names what each field means)."""
+
+    _fields_ = [("t0", ctypes.c_double), ("h", ctypes.c_double), ("first", ctypes.c_ssize_t),
+                ("last", ctypes.c_ssize_t), ("decimation", ctypes.c_ssize_t),
+                ("n_commands", ctypes.c_size_t), ("command_positions", ctypes.c_void_p),
+                ("command_values", ctypes.c_void_p), ("n_checks", ctypes.c_size_t),
+                ("check_positions", ctypes.c_void_p), ("below", ctypes.c_void_p),
+                ("above", ctypes.c_void_p), ("inclusive", ctypes.c_void_p),
+                ("n_columns", ctypes.c_size_t), ("sources", ctypes.c_void_p), ("block", ctypes.c_void_p),
+                ("block_columns", ctypes.c_size_t), ("state", ctypes.c_void_p),
+                ("interrupted", ctypes.c_void_p), ("stop_on_nan", ctypes.c_int)]
+
+
 # The ctypes mirrors of stepper.c's structs, by their C names: held to the compiled layout
 # (`layout_problem`) before the library is used.
-MIRRORS: dict[str, type[ctypes.Structure]] = {"f16sim_fmu_calls": FmuCalls, "f16sim_system": SystemCalls}
+MIRRORS: dict[str, type[ctypes.Structure]] = {"f16sim_fmu_calls": FmuCalls, "f16sim_system": SystemCalls,
+                                              "f16sim_flight": Flight}
 
 
 class LayoutEntry(ctypes.Structure):
@@ -170,6 +185,8 @@ def library() -> tuple[Stepping, ctypes.PyDLL | None]:
             loaded.f16sim_step_all.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double,
                                                ctypes.c_int]
             loaded.f16sim_step_all.restype = ctypes.c_int
+            loaded.f16sim_fly.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+            loaded.f16sim_fly.restype = ctypes.c_int
             _LIBRARY = Stepping(True), loaded
     return _LIBRARY
 
@@ -191,30 +208,74 @@ class SystemStepper:
         self._bus = bus
         self.address = ctypes.addressof(self._system)
         self.step_all = loaded.f16sim_step_all
+        self.fly_steps = loaded.f16sim_fly
 
 
-def fmi_stepper(components: list, bus, jacobi: bool):
-    """(step(t, h, recorded), the path in words) for FMUs bound to `bus` (fmi_component.FmiComponent,
-    in order): each stepped once over [t, t + h], its live outputs (all of them when recorded) on
-    the bus. One call of the C stepper where `library()` has it, else each FMU's calls from Python;
-    a failed call raises the FMU's StepFailure on both paths, the FMUs after it not stepped."""
+class BlockFlight:
+    """fly(first, last) -> the outcome (fly_block.py's codes): the steps first .. last - 1 flown by
+    stepper.c's f16sim_fly, the FMUs stepped as `stepper` steps them. The arrays (numpy, their
+    types as f16sim_flight's fields) are the master's, kept alive here as long as the flight;
+    `command_values` holds the block's varying commands, a row per step, filled before each block."""
+
+    def __init__(self, stepper: SystemStepper, *, t0: float, h: float, decimation: int,
+                 command_positions, command_values, check_positions, below, above, inclusive,
+                 sources, block, state, interrupted, stop_on_nan: bool):
+        arrays = (command_positions, command_values, check_positions, below, above, inclusive,
+                  sources, block, state, interrupted)
+        if not all(a.flags.c_contiguous for a in arrays):
+            raise ValueError("f16sim_fly reads every array of a block as contiguous")
+        self._keep = (stepper, arrays)
+        self._flight = Flight(t0, h, 0, 0, decimation, len(command_positions), command_positions.ctypes.data,
+                              command_values.ctypes.data, len(check_positions), check_positions.ctypes.data,
+                              below.ctypes.data, above.ctypes.data, inclusive.ctypes.data, len(sources),
+                              sources.ctypes.data, block.ctypes.data, block.shape[1], state.ctypes.data,
+                              interrupted.ctypes.data, int(stop_on_nan))
+        self._fly, self._system, self._address = stepper.fly_steps, stepper.address, ctypes.addressof(self._flight)
+
+    def fly(self, first: int, last: int) -> int:
+        self._flight.first, self._flight.last = first, last
+        return self._fly(self._system, self._address)
+
+
+def fmi_flight(components: list, bus, jacobi: bool, plain_fly, **block):
+    """(fly(first, last) -> outcome, refuse(detail), the path in words) for FMUs bound to `bus`
+    (fmi_component.FmiComponent, in order): blocks of steps flown by stepper.c's f16sim_fly where
+    `library()` has it, else by `plain_fly` (fly_block.fly, plain) with each FMU's calls made from
+    Python. `block`: the block's arrays and settings (BlockFlight). refuse(detail) raises the
+    StepFailure of the FMU whose call failed; on the Python path a failed call raises it at once,
+    the FMUs after it not stepped."""
     stepping = library()[0]
     if stepping.native:
-        native = SystemStepper([c.calls for c in components], bus, jacobi)
-        native_step, system = native.step_all, native.address
+        flight = BlockFlight(SystemStepper([c.calls for c in components], bus, jacobi), **block)
 
-        def step(t: float, h: float, recorded: bool) -> None:
-            failed = native_step(system, t, h, recorded)
-            if failed >= 0:
-                components[failed // len(CALL_NAMES)].refused(CALL_NAMES[failed % len(CALL_NAMES)])
-        step.keep = native  # the C structures live as long as the function
-        return step, stepping.describe()
+        def refuse(code: int) -> None:
+            components[code // len(CALL_NAMES)].refused(CALL_NAMES[code % len(CALL_NAMES)])
+        return flight.fly, refuse, stepping.describe()
 
-    advancing = [c.advance for c in components]  # a step not recorded: the live outputs read
-    advancing_recorded = [c.advance_recorded for c in components]
+    # a step not recorded: the live outputs read; a recorded one: all of them
+    entries = (tuple(c.advance for c in components), tuple(c.advance_recorded for c in components))
+    b = block
+    fixed = (_python_step_all, entries, bus, jacobi, b["t0"], b["h"])
+    rest = (b["decimation"], b["command_positions"], b["command_values"], b["check_positions"], b["below"],
+            b["above"], b["inclusive"], b["sources"], _gather_numpy(b["sources"]),
+            b["block"], b["state"], b["interrupted"], b["stop_on_nan"])
 
-    def step(t: float, h: float, recorded: bool) -> None:
-        source = bus.copy() if jacobi else bus  # Jacobi: every input sees the values at t
-        for advance in advancing_recorded if recorded else advancing:
-            advance(source, t, h)
-    return step, stepping.describe()
+    def fly(first: int, last: int) -> int:
+        return plain_fly(*fixed, first, last, *rest)
+
+    def refuse(detail: int) -> None:  # never called: the Python calls raise their failure
+        raise RuntimeError(f"step_all reported {detail} on the Python path")
+    return fly, refuse, stepping.describe()
+
+
+def _python_step_all(entries: tuple, source, bus, t: float, h: float, recorded: bool) -> int:
+    """in_process_stepping.step_all's contract for FMUs through FMI, each FMU's calls from Python
+    (FmiComponent.advance and advance_recorded; a failed call raises its StepFailure)."""
+    for advance in entries[recorded]:
+        advance(source, t, h)
+    return -1
+
+
+def _gather_numpy(sources):
+    """The bus values at `sources` (a numpy bus), for the plain loop's record."""
+    return lambda bus: bus.take(sources)

@@ -89,7 +89,6 @@ import tomllib
 from dataclasses import dataclass, field
 from importlib.resources import files
 from pathlib import Path
-from typing import Callable
 
 from ...fmus.airframe.core import InitialCondition, document_scenario_commands
 from ...fmus.common.errors import ModelError
@@ -97,7 +96,7 @@ from ...fmus.common.parameters import declarations
 from ...fmus.registry import DAVEML_FMUS, FMU_FOLDERS, models_from_parameters
 from ..cosim import budget
 from ..cosim.budget import record_rows
-from ..cosim.master import SCHEMES, RunResult, StopCondition, commands_read, simulate
+from ..cosim.master import SCHEMES, Outside, RunResult, StopCondition, commands_read, simulate
 from ..cosim.ports import external_fmu, model_label, ports_of
 from ..cosim.system import (ACTUATOR_CHANNELS, COMMAND_CHANNELS, COMMAND_UNITS, BindingError, SystemDescription,
                             bound_parameters, f16_system)
@@ -619,9 +618,10 @@ def _recording(data: dict, variables: dict[str, dict]) -> tuple[int, dict[str, l
     return decimation, signals
 
 
-def _magnitude_above(limit: float) -> Callable[[float], bool]:
-    """The test |value| > limit, with `limit` bound now (a lambda would read the name at call time)."""
-    return lambda value: abs(value) > limit
+def _magnitude_above(limit: float) -> Outside:
+    """The test |value| > limit (limit > 0): value > limit or value < -limit, the same for every
+    value, NaN included (neither), as the master's block loops check it."""
+    return Outside(below=-limit, above=limit)
 
 
 def _stop(data: dict, variables: dict[str, dict]) -> tuple[list[StopCondition], bool]:
@@ -642,7 +642,7 @@ def _stop(data: dict, variables: dict[str, dict]) -> tuple[list[StopCondition], 
                                 f"scenario does not have")
 
     if stop.get("ground", KEYS["stop.ground"].default):
-        watch("ground", "Airframe.altitude", lambda h: h < 0.0,
+        watch("ground", "Airframe.altitude", Outside(below=0.0),
               "ground crossing (altitude < 0 m; there is no ground model)")
     if "alpha_max_deg" in stop:
         limit = number("stop.alpha_max_deg", stop["alpha_max_deg"], 0.0, 180.0, low_open=True) * DEG
