@@ -639,9 +639,10 @@ class _CtrlC:
     Dask worker's task thread); a second Ctrl-C raises KeyboardInterrupt at once, as usual.
     """
 
-    def __init__(self, flag: np.ndarray):
+    def __init__(self, flag: np.ndarray | None = None):
         self.pressed = False
-        self._flag = flag  # the block loops' view of `pressed` (fly_block.py)
+        # the block loops' view of `pressed` (fly_block.py): one C int
+        self._flag = np.zeros(1, dtype=np.intc) if flag is None else flag
         self._installed = threading.current_thread() is threading.main_thread()
         if self._installed:
             self._previous = signal.signal(signal.SIGINT, self._note)

@@ -101,6 +101,18 @@ def _window(t: float, start: float, segments: list[tuple[float, float]]) -> floa
     return 0.0
 
 
+def _window_at(times: np.ndarray, start: float, segments: list[tuple[float, float]]) -> np.ndarray:
+    """_window at every time of `times`, each value bit-identical to _window's: the same edges,
+    summed in the same order, the level of the first segment whose edge lies beyond t."""
+    levels = np.zeros(len(times))
+    lower = edge = start
+    for duration, level in segments:
+        edge += duration
+        levels[(times >= lower) & (times < edge)] = level
+        lower = edge
+    return levels
+
+
 @dataclass(frozen=True)
 class Profile:
     """A command as a function of time (SI), built from one [commands.<key>] table."""
@@ -110,6 +122,10 @@ class Profile:
     function: Callable[[float], float]
     constant: float | None = None  # the value, when the profile is one for all t (the master
     #                                then writes it once, not every step)
+    # The profile at every time of a numpy array, each value bit-identical to function's (only
+    # IEEE arithmetic and comparisons: no sine, whose numpy and C-library values may differ in the
+    # last bit); the master evaluates a block's commands with it. None: function, time by time.
+    vector: Callable[[np.ndarray], np.ndarray] | None = None
 
     def __call__(self, t: float) -> float:
         return self.function(t)
@@ -146,7 +162,8 @@ def build_profile(key: str, spec: dict, base_dir: Path, base_value: float = 0.0)
     if kind == "table":
         times, values = _read_table(where, base_dir / str(spec["file"]))
         values = values * factor
-        return Profile(channel, si, lambda t: offset + float(np.interp(t, times, values)))
+        return Profile(channel, si, lambda t: offset + float(np.interp(t, times, values)),
+                       vector=lambda t: offset + np.interp(t, times, values))
 
     amplitude = num("amplitude") * factor
     start = num("start", 0.0)
@@ -159,9 +176,11 @@ def build_profile(key: str, spec: dict, base_dir: Path, base_value: float = 0.0)
         pattern = {"pulse": [(1, 1)], "doublet": [(1, 1), (1, -1)],
                    "3-2-1-1": [(3, 1), (2, -1), (1, 1), (1, -1)]}[kind]
         segments = [(n * width, s * amplitude) for n, s in pattern]
-        return Profile(channel, si, lambda t: offset + _window(t, start, segments))
+        return Profile(channel, si, lambda t: offset + _window(t, start, segments),
+                       vector=lambda t: offset + _window_at(t, start, segments))
     if kind == "step":
-        return Profile(channel, si, lambda t: offset + (amplitude if t >= start else 0.0))
+        return Profile(channel, si, lambda t: offset + (amplitude if t >= start else 0.0),
+                       vector=lambda t: offset + np.where(t >= start, amplitude, 0.0))
     if kind == "sine":
         omega = 2 * math.pi * num("frequency")
         phase = num("phase", 0.0) * DEG
