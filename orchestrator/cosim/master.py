@@ -18,7 +18,8 @@ Coupling (documented in docs/master.md):
 Commands are evaluated at t and, like every input, held constant over [t, t + h].
 
 A run: `RunPlan.of` (order, bus and record layout, stop checks), `_initialize` (loops closed by
-one extra sweep), `_loop` (the steps), `_result` (the RunResult).
+one extra sweep), `_loop` (the steps, flown in blocks by compiled code: fly_block.py, stepper.c's
+f16sim_fly; docs/master.md, "Blocks of steps"), `_result` (the RunResult).
 """
 from __future__ import annotations
 
