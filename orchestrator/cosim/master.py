@@ -553,7 +553,7 @@ def _command_filler(plan: RunPlan, values: np.ndarray) -> Callable[[int, int], N
         n = last - first
         times = None
         for c, function, vector in columns:
-            if vector is not None:
+            if vector is not None and n > 1:  # (numpy's overhead exceeds one call's)
                 if times is None:
                     times = t0 + np.arange(first, last) * h
                 values[:n, c] = vector(times)
