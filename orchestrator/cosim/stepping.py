@@ -5,8 +5,8 @@ fmi2DoStep and fmi2GetReal for each of the four FMUs, with the inputs gathered f
 between them. Made from Python, every one of those calls goes through ctypes' argument
 conversion, and the gathering through numpy: a cost of the same order as the compiled FMUs' own
 steps (docs/performance.md counts it). `stepper.c` makes the same calls, in the same
-order, on the same values, from a C loop that the master calls once per step, so the host's cost
-per step is one ctypes call. Where it cannot be had, `fmi_stepper` makes the same calls from
+order, on the same values, from a C loop; its `f16sim_fly` flies a whole block of such steps
+(fly_block.py says what a block does), so that the master's cost is one ctypes call per block. Where it cannot be had, `fmi_stepper` makes the same calls from
 Python (each FMU's own, fmi_component.FmiComponent.advance): the run is bit-identical
 (tests/test_master.py).
 
