@@ -1,4 +1,5 @@
-"""The master's step path for FMUs through FMI: one C call per step (stepper.c), or its fallback.
+"""The master's step path for FMUs through FMI: one C call per block of steps (stepper.c), or its
+fallback.
 
 Through FMI, a step of the F-16 system is twelve calls into the FMUs' libraries: fmi2SetReal,
 fmi2DoStep and fmi2GetReal for each of the four FMUs, with the inputs gathered from the bus
@@ -6,9 +7,10 @@ between them. Made from Python, every one of those calls goes through ctypes' ar
 conversion, and the gathering through numpy: a cost of the same order as the compiled FMUs' own
 steps (docs/performance.md counts it). `stepper.c` makes the same calls, in the same
 order, on the same values, from a C loop; its `f16sim_fly` flies a whole block of such steps
-(fly_block.py says what a block does), so that the master's cost is one ctypes call per block. Where it cannot be had, `fmi_stepper` makes the same calls from
-Python (each FMU's own, fmi_component.FmiComponent.advance): the run is bit-identical
-(tests/test_master.py).
+(fly_block.py says what a block does), so that the master's cost is one ctypes call per block.
+Where it cannot be had, `fmi_flight` makes the same calls from Python (each FMU's own,
+fmi_component.FmiComponent.advance) in the plain fly_block.fly: the run is bit-identical
+(tests/test_master.py, tests/test_fly_block.py).
 
 The path is chosen as the physics kernels' (fmus/kernels.py, F16SIM_KERNELS): `plain` -> the
 Python path; `auto` -> the C stepper where a C compiler is found, else the Python path, saying why;
