@@ -411,3 +411,35 @@ def test_the_c_block_loop_flies_toy_fmus_as_the_plain_one(case, expected):
         assert detail == 0 and c_run[3][1][-1][0] == "get"  # B stepped and read at the stop
     if case == "interrupted":
         assert step == 1251  # A raised the flag in step 1250 (t = 1.5 s); the loop saw it before step 1251
+
+
+# -- a block's commands ----------------------------------------------------------------------------
+def test_a_profiles_vector_form_gives_its_value_at_every_time_bit_for_bit(tmp_path):
+    """The master evaluates a block's commands by a profile's vector form where it has one: each
+    value must be the scalar profile's at t0 + k h, bit for bit, at the edges of every segment too
+    (times on the 1 ms grid that land exactly on a start or an edge), and for a table both ways
+    numpy interpolates (fewer knots than times, and more)."""
+    from f16sim.orchestrator.scenario.profiles import build_profile
+
+    rng = np.random.default_rng(3)
+    knots = np.cumsum(rng.uniform(1e-4, 3e-3, 4000))  # more knots than a block has times
+    rows = (f"{float(t)!r},{float(v)!r}\n" for t, v in zip(knots, rng.normal(size=4000)))
+    (tmp_path / "dense.csv").write_text("".join(rows))
+    (tmp_path / "coarse.csv").write_text("time,value\n0,0\n0.3,1.7\n1.1,-0.4\n2.05,3.3\n")
+    specs = [("elevator_deg", {"type": "doublet", "start": 1.0, "width": 0.3, "amplitude": 2.0}),
+             ("elevator_deg", {"type": "3-2-1-1", "start": 0.5, "width": 0.1, "amplitude": 1.5, "offset": -2.1}),
+             ("aileron_deg", {"type": "pulse", "start": 0.7, "width": 0.001, "amplitude": 1.5}),
+             ("thrust_kN", {"type": "step", "start": 0.25, "amplitude": 3.0}),
+             ("rudder_deg", {"type": "table", "file": "coarse.csv", "offset": 0.3}),
+             ("rudder_deg", {"type": "table", "file": "dense.csv"})]
+    for t0 in (0.0, 0.25):
+        for first, last in ((0, 1), (1, 1001), (1001, 2001), (2001, 4400)):
+            times = t0 + np.arange(first, last) * H
+            for key, spec in specs:
+                profile = build_profile(key, spec, tmp_path, 0.1)
+                scalar = [profile(t0 + k * H) for k in range(first, last)]
+                assert profile.vector(times).tobytes() == np.array(scalar).tobytes(), (spec, first)
+    # sine and chirp have none: numpy's sine may differ from the C library's in the last bit
+    for spec in ({"type": "sine", "amplitude": 1.0, "frequency": 2.0},
+                 {"type": "chirp", "amplitude": 1.0, "f0": 0.1, "f1": 2.0, "duration": 5.0}):
+        assert build_profile("elevator_deg", spec, tmp_path).vector is None
