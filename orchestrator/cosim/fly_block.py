@@ -51,7 +51,7 @@ def fly(step_all, entries, bus, jacobi, t0, h, first, last, decimation,
         t = t0 + k * h
         j = k - first
         for c in range(n_commands):
-            bus[command_positions[c]] = command_values[j, c]
+            bus[command_positions[c]] = float(command_values[j, c])  # a Python float, as a profile's
         recorded = (k + 1) % decimation == 0
         source = bus.copy() if jacobi else bus  # Jacobi: every input sees the values at t
         failed = step_all(entries, source, bus, t, h, recorded)
