@@ -26,7 +26,8 @@ from __future__ import annotations
 
 import numpy as np
 
-BLOCK_STEPS = 1000  # steps of a block at most: 20-60 ms of flight, so Ctrl-C is seen promptly
+BLOCK_STEPS = 1000  # steps of a block at most: 20-60 ms of work, so the master sees Ctrl-C promptly
+# also where the SIGINT handler can only run between blocks (FMUs without Python inside)
 # Outcomes of a block (stepper.c's FLY_* codes)
 DONE, FAILED, STOPPED, NAN, INTERRUPTED = 0, 1, 2, 3, 4
 # Positions in `state`
