@@ -26,8 +26,10 @@ from __future__ import annotations
 
 import numpy as np
 
-BLOCK_STEPS = 1000  # steps of a block at most: 20-60 ms of work, so the master sees Ctrl-C promptly
-# also where the SIGINT handler can only run between blocks (FMUs without Python inside)
+# Steps of a block at most: few enough that the master sees Ctrl-C promptly also where the SIGINT
+# handler can run only between blocks (FMUs without Python inside), enough that a block's return
+# to Python is a negligible share of its cost; progress is reported at every block's end.
+BLOCK_STEPS = 1000
 # Outcomes of a block (stepper.c's FLY_* codes)
 DONE, FAILED, STOPPED, NAN, INTERRUPTED = 0, 1, 2, 3, 4
 # Positions in `state`
