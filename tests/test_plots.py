@@ -100,8 +100,9 @@ def row(fig, ylabel):
 
 
 def full_line(ax, reference: np.ndarray):
-    """The drawn line of `ax` whose data is the (enveloped) reference signal."""
-    t, v = plots.envelope(TIME, reference)
+    """The drawn line of `ax` whose data is the reference signal, enveloped at the panel's time
+    range and pixels (test_the_drawn_envelope_spans_each_pixel_columns_minimum_to_maximum)."""
+    t, v = plots.envelope(TIME, reference, ax.get_xlim(), plots.panel_pixels(ax))
     for line in ax.get_lines():
         if len(line.get_ydata()) == len(v) and np.allclose(line.get_ydata(), v):
             assert np.array_equal(line.get_xdata(), t)
@@ -288,13 +289,80 @@ def test_the_envelope_keeps_every_extreme_and_the_picture():
     # Every kept point is a sample of the signal, at its own time.
     index = np.searchsorted(time, t)
     assert np.array_equal(values[index], v)
-    # Over any stretch of 100 samples (a few pixels), the drawn extremes are the signal's.
+    # Over any stretch of two pixel columns (the default: ENVELOPE_BUCKETS columns over the data's
+    # time range widened by matplotlib's 5 % margin), the drawn extremes are the signal's.
+    left, right = time[0] - 0.05 * time[-1], time[-1] * 1.05
+    column = np.floor((time - left) * (plots.ENVELOPE_BUCKETS / (right - left)))
     for start in range(0, 50_000, 2_500):
-        inside = (t >= time[start]) & (t < time[start + 100])
-        assert v[inside].max() == values[start:start + 100].max()
-        assert v[inside].min() == values[start:start + 100].min()
+        stretch = (column >= column[start]) & (column < column[start] + 2)
+        inside = (t >= time[stretch][0]) & (t <= time[stretch][-1])
+        assert v[inside].max() == values[stretch].max()
+        assert v[inside].min() == values[stretch].min()
     short = np.arange(100.0)
     assert plots.envelope(short, short)[1] is short  # nothing to thin out
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_every_pixel_columns_minimum_and_maximum_are_kept_and_nothing_else_in_view(seed):
+    """Random signals (a random walk, one-sample spikes), views and panel placements: per pixel
+    column, computed here from the view and the panel's pixels, the kept samples' extremes are
+    the data's exactly; every kept point is a sample at its own time, in time order; in a zoom
+    only the nearest sample beyond each side stays, besides the first and the last."""
+    rng = np.random.default_rng(seed)
+    time = np.sort(rng.uniform(0.0, 60.0, 20_000))
+    values = np.cumsum(rng.standard_normal(len(time)))
+    values[rng.integers(0, len(time), 20)] += rng.choice([-1e3, 1e3], 20)
+    zoom = seed % 2 == 1
+    view = (rng.uniform(5, 20), rng.uniform(30, 50)) if zoom else (-3.0, 63.0)
+    pixels = (rng.uniform(50, 120), rng.uniform(200, 700))
+    t, v = plots.envelope(time, values, view, pixels)
+    assert len(v) <= 2 * pixels[1] + 8 and np.all(np.diff(t) > 0)
+    index = np.searchsorted(time, t)
+    assert np.array_equal(time[index], t) and np.array_equal(values[index], v)
+    inside = (time >= view[0]) & (time <= view[1])
+    column = np.floor(pixels[0] + (time - view[0]) / (view[1] - view[0]) * pixels[1])
+    kept_column = column[index]
+    for c in np.unique(column[inside]):
+        data = values[inside & (column == c)]
+        drawn = v[(kept_column == c) & (t >= view[0]) & (t <= view[1])]
+        assert drawn.min() == data.min() and drawn.max() == data.max(), c
+    outside = (t < view[0]) | (t > view[1])
+    assert outside.sum() <= 4  # the first and last samples, the nearest beyond each side
+
+
+def test_the_drawn_envelope_spans_each_pixel_columns_minimum_to_maximum(tmp_path, drawn):
+    """On the saved sheets, by matplotlib's own transform at the image's resolution: in every pixel
+    column of a panel the drawn line reaches the recorded signal's minimum and maximum there, and
+    a zoom panel is drawn at its own resolution, not the whole run's."""
+    signals, units = run_signals()
+    plots.write_plots(tmp_path, TIME, signals, units)
+    checked = 0
+    for name in ("states.png", "actuators.png", "sensors.png"):
+        fig = drawn[name]
+        fig.set_dpi(plots.DPI)
+        fig.canvas.draw()
+        for ax in visible_axes(fig):
+            low, high = ax.get_xlim()
+            for line in ax.get_lines():
+                t, v = np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float)
+                full = next((s for s in signals.values() if len(s) == len(TIME) and np.array_equal(
+                    np.interp(t, TIME, s), v)), None)
+                if full is None or line.get_transform() != ax.transData:
+                    continue  # a derived line (a difference, degrees: checked by full_line), axhline
+                inside = (TIME >= low) & (TIME <= high)
+                x = ax.transData.transform(np.column_stack([TIME, full]))[:, 0]
+                column = np.floor(x)
+                drawn_column = np.floor(ax.transData.transform(np.column_stack([t, v]))[:, 0])
+                shown = (t >= low) & (t <= high)
+                # A sample within a millionth of a pixel of a column's edge is in either column,
+                # as rounding goes: those two columns are not compared.
+                edge = column[inside & (x - column < 1e-6)]
+                for c in np.setdiff1d(np.unique(column[inside]), np.r_[edge, edge - 1]):
+                    data = full[inside & (column == c)]
+                    line_part = v[shown & (drawn_column == c)]
+                    assert line_part.min() == data.min() and line_part.max() == data.max(), (name, c)
+                checked += 1
+    assert checked >= 10
 
 
 def test_ticks_are_the_default_round_values_inside_each_panel(tmp_path, drawn):

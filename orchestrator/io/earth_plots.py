@@ -18,6 +18,7 @@ import math
 import re
 from pathlib import Path
 
+import matplotlib
 import numpy as np
 
 from . import plots
@@ -92,6 +93,11 @@ def against_nasa(path: Path, time, signals, units, title: str, nasa_folder: Path
     if not runs or not shown:
         return False
     fig, axes = plots._grid(math.ceil(len(shown) / 3), 3, top=0.6, bottom=0.8, sharex=True)
+    # The panels' time range: this run's and NASA's together, widened as autoscaling does.
+    first = min([time[0]] + [t[0] for t, _ in runs.values() if len(t)])
+    last = max([time[-1]] + [t[-1] for t, _ in runs.values() if len(t)])
+    margin = matplotlib.rcParams["axes.xmargin"] * (last - first)
+    view = (first - margin, last + margin)
     legend = {}
     for ax, name in zip(axes.flat, shown):
         values, unit = plots._signal(signals, units, f"Airframe.{name}")
@@ -99,7 +105,7 @@ def against_nasa(path: Path, time, signals, units, title: str, nasa_folder: Path
             if name in nasa:
                 nasa_values, _ = plots._display(nasa[name], units.get(f"Airframe.{name}", ""))
                 legend.setdefault("NASA's simulations", ax.plot(nasa_time, nasa_values, **NASA_STYLE)[0])
-        legend.setdefault("this run", plots._line(ax, time, values, **OURS_STYLE))
+        legend.setdefault("this run", plots._line(ax, time, values, view, **OURS_STYLE))
         plots._panel_title(ax, plots.axis_label(NASA_COLUMNS[name][2], unit))
     for ax in list(axes.flat)[len(shown):]:
         ax.set_visible(False)

@@ -93,29 +93,53 @@ def axis_label(quantity: str, unit: str) -> str:
     return f"{quantity} ({'-' if unit in ('', '1') else unit})"
 
 
-def envelope(time: np.ndarray, values: np.ndarray, buckets: int = ENVELOPE_BUCKETS
-             ) -> tuple[np.ndarray, np.ndarray]:
-    """The line as drawn at screen resolution: per time bucket its minimum and maximum, in time order.
+def envelope(time: np.ndarray, values: np.ndarray, view: tuple[float, float] | None = None,
+             pixels: tuple[float, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The line as a panel can show it: per pixel column of the panel, the samples holding the
+    data's minimum and maximum in that column, in time order.
 
-    Every extreme of the signal is kept (a peak between two pixels still reaches its height);
-    lines of at most 2 x buckets points are returned unchanged.
+    view: the panel's time range (left, right), by default the data's widened by matplotlib's
+    margin (axes.xmargin), which is what autoscaling gives; pixels: (left edge, width) of the
+    panel in pixels of the saved image (panel_pixels), by default ENVELOPE_BUCKETS columns. Every
+    extreme is kept (a one-sample peak still reaches its height) and every point kept is a sample
+    at its own time: per pixel column the line drawn spans exactly the data's minimum to maximum.
+    Of the samples outside the view only the nearest on each side stay (the line runs on to the
+    panel's edge), and the first and the last sample always do (the autoscaled limits stay the
+    data's). A line of at most two samples per column, or holding NaN, is returned unchanged.
     """
     n = len(values)
-    if n <= 2 * buckets:
+    left, width = pixels if pixels is not None else (0.0, float(ENVELOPE_BUCKETS))
+    if n <= 2 * width or not np.all(np.isfinite(values)):
         return time, values
-    size = n // buckets
-    whole = size * buckets
-    blocks = values[:whole].reshape(buckets, size)
-    lo, hi = blocks.argmin(axis=1), blocks.argmax(axis=1)
-    first, second = np.minimum(lo, hi), np.maximum(lo, hi)
-    starts = np.arange(buckets) * size
-    index = np.column_stack([starts + first, starts + second]).ravel()
-    index = np.concatenate([index, np.arange(whole, n)])  # the remainder, as it is
+    if view is None:
+        margin = matplotlib.rcParams["axes.xmargin"] * (time[-1] - time[0])
+        view = (time[0] - margin, time[-1] + margin)
+    start, stop = np.searchsorted(time, view[0], "left"), np.searchsorted(time, view[1], "right")
+    shown = values[start:stop]
+    if len(shown) == 0 or view[1] <= view[0]:
+        return time, values
+    column = np.floor(left + (time[start:stop] - view[0]) * (width / (view[1] - view[0]))).astype(np.int64)
+    firsts = np.flatnonzero(np.r_[True, column[1:] != column[:-1]])
+    group = np.repeat(np.arange(len(firsts)), np.diff(np.r_[firsts, len(shown)]))
+    kept = [np.array([0, n - 1, max(start - 1, 0), min(stop, n - 1)])]
+    for extreme in (np.minimum.reduceat(shown, firsts), np.maximum.reduceat(shown, firsts)):
+        at = np.flatnonzero(shown == extreme[group])  # the first sample of each column at its extreme
+        kept.append(start + at[np.r_[True, group[at][1:] != group[at][:-1]]])
+    index = np.unique(np.concatenate(kept))
     return time[index], values[index]
 
 
-def _line(ax, time, values, **style):
-    return ax.plot(*envelope(time, values), **style)[0]
+def panel_pixels(ax) -> tuple[float, float]:
+    """(left edge, width) of a panel in pixels of the saved image (the layout is fixed: _grid)."""
+    image_width = ax.figure.get_figwidth() * DPI
+    box = ax.get_position()
+    return box.x0 * image_width, box.width * image_width
+
+
+def _line(ax, time, values, view: tuple[float, float] | None = None, **style):
+    """values over time drawn as their envelope at the panel's resolution; view: the panel's time
+    range when it is not the whole run's (a zoom)."""
+    return ax.plot(*envelope(time, values, view, panel_pixels(ax)), **style)[0]
 
 
 def _signal(signals, units, name):
@@ -282,11 +306,11 @@ def _actuators(path: Path, time, signals, units, title: str, aircraft: str,
                 axes[r, column].sharex(leader)
     lines = {}
     for ax_row, (_, quantity, unit, command, position) in zip(axes, rows):
-        for ax in ax_row[:2]:
-            lines["position"] = _line(ax, time, position, **POSITION_STYLE)
-            lines[source] = _line(ax, time, command, **COMMAND_STYLE)
+        for ax, view in ((ax_row[0], None), (ax_row[1], window)):
+            lines["position"] = _line(ax, time, position, view, **POSITION_STYLE)
+            lines[source] = _line(ax, time, command, view, **COMMAND_STYLE)
         error = position - command
-        _line(ax_row[2], time, error, color="tab:red", linewidth=1.0)
+        _line(ax_row[2], time, error, window, color="tab:red", linewidth=1.0)
         inside = (time >= window[0]) & (time <= window[1])
         for ax, shown in ((ax_row[1], np.concatenate([command[inside], position[inside]])),
                           (ax_row[2], error[inside])):
@@ -302,7 +326,7 @@ def _actuators(path: Path, time, signals, units, title: str, aircraft: str,
         thrust = np.sqrt(sum(signals[f"Airframe.thrust_force_{a}"] ** 2 for a in "xyz")) / 1e3
         _line(ax_row[0], time, throttle, **COMMAND_STYLE)
         ax_row[0].set_ylabel(axis_label("throttle command", "%"), fontsize=9)
-        _line(ax_row[1], time, thrust, color="tab:green", linewidth=1.4)
+        _line(ax_row[1], time, thrust, (time[0], time[-1]), color="tab:green", linewidth=1.4)
         ax_row[1].set_ylabel(axis_label("engine thrust |T|", "kN"), fontsize=9)
         ax_row[2].set_visible(False)
     _panel_title(axes[0, 0], "whole run")
