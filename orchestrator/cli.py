@@ -90,6 +90,7 @@ NASA_RESULTS_HELP = ("a folder of NASA's check-case results (Atmos_<case>_sim_<n
 
 
 def _plot(args) -> int:
+    from .io.drawing import plot_workers
     from .io.outputs import OutputFolder, drawn_into
     from .io.plots import write_plots
     from .io.results import RUN, RunFolderError, read_run
@@ -101,7 +102,7 @@ def _plot(args) -> int:
         return 2
     # Drawn aside and moved in: a plot replaces only a file the folder's manifest lists.
     for path in drawn_into(OutputFolder.existing(args.folder, RUN, run.scenario_name), lambda staging: write_plots(
-            staging, run.time, run.signals, run.units, title=run.scenario_name, aircraft=run.aircraft,
+            staging, run.time, run.signals, run.units, title=run.scenario_name, aircraft=run.aircraft, workers=plot_workers(),
             drives=run.drives, own=run.own, earth_model=run.earth_model,
             nasa_results=args.nasa_results)):
         print(path)
@@ -347,7 +348,7 @@ def _main(argv: list[str] | None) -> int:
         kernels.use_plain_in_process("an FMI run: the physics runs in the FMUs' own kernels")
     from ..fmus import build, native, registry
     from ..fmus.common.steps import COMMUNICATION_STEP
-    from .io.outputs import DiskFull, OutputFolderError, disk_full, is_disk_full
+    from .io.outputs import DiskFull, OutputFolderError, PlotError, disk_full, is_disk_full
 
     parser = argparse.ArgumentParser(prog="f16sim", description="F-16 6-DOF co-simulation suite")
     parser.add_argument("--version", action="version", version=f"f16sim {_version()}")
@@ -457,6 +458,9 @@ def _main(argv: list[str] | None) -> int:
             exc = disk_full(Path(exc.filename))  # which file, what was written, what is free
         where = f": {exc.filename}" if exc.filename and not isinstance(exc, DiskFull) else ""
         print(f"f16sim {args.command}: {exc.strerror or exc}{where}", file=sys.stderr)
+        return 1
+    except PlotError as exc:  # one plot could not be drawn: the others are kept
+        print(f"f16sim {args.command}: {exc}", file=sys.stderr)
         return 1
     except (native.NativeBuildError, OutputFolderError) as exc:
         # F16SIM_KERNELS or F16SIM_EXPORT_LIBRARY names no choice, what it asks for cannot be built

@@ -18,7 +18,7 @@ from .cosim.budget import TooLarge
 from .cosim.master import RunResult, _CtrlC
 from .cosim.ports import external_fmu, fmu_file
 from .io.outputs import DiskFull, Interrupted, OutputFolder, disk_full, drawn_into, is_disk_full
-from .io.outputs import plots_counted
+from .io.outputs import PlotError, plots_counted
 from .io.results import RunRecord, claim_run_folder, run_status, run_summary, write_timeseries
 from .provenance import machine, versions
 from .scenario import schema as scenarios
@@ -108,6 +108,10 @@ def run_scenario(which: str | Path | scenarios.Scenario, out: Path | None = None
                        f"draws them all", plots=[p.name for p in exc.kept], **summary)
             raise Interrupted(f"interrupted while drawing the plots: the data is in {folder}, {drawn} "
                               f"(f16sim plot {folder} draws them all)") from None
+        except PlotError as exc:  # one plot failed: the data and the other plots are kept
+            record.end(status, f"{exc}; the data is kept, the other plots too", plots=[p.name for p in exc.drawn],
+                       **summary)
+            raise
         except OSError as exc:
             if not is_disk_full(exc):
                 raise
@@ -122,11 +126,12 @@ def run_scenario(which: str | Path | scenarios.Scenario, out: Path | None = None
 
 def _draw(output: OutputFolder, result: RunResult, sc: scenarios.Scenario,
           nasa_results: Path | None = None) -> list[Path]:
+    from .io.drawing import plot_workers
     from .io.plots import write_plots  # matplotlib (about 0.45 s to import) only when plotting
 
     record = system_record(sc.system)
     return drawn_into(output, lambda staging: write_plots(
-        staging, result.time, result.signals, result.units, title=sc.name,
+        staging, result.time, result.signals, result.units, title=sc.name, workers=plot_workers(),
         aircraft=sc.parameters.get("Airframe", {}).get("aircraft", "document"),
         drives=record["connections"], own=tuple(record["not_of_the_suite"]),
         earth_model=sc.parameters.get("Airframe", {}).get("earth_model", "flat"), nasa_results=nasa_results))

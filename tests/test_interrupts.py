@@ -61,6 +61,18 @@ def loaded(p: subprocess.Popen, library: str) -> bool:
         return False
 
 
+def no_process_left(p: subprocess.Popen, timeout: float = 10.0) -> bool:
+    """Whether the job's process group is empty (within `timeout`: a child may still be exiting)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            os.killpg(p.pid, 0)
+        except ProcessLookupError:
+            return True
+        time.sleep(0.05)
+    return False
+
+
 def run_json(folder: Path) -> dict:
     return json.loads((folder / "run.json").read_text())
 
@@ -117,6 +129,7 @@ def test_ctrl_c_in_flight_keeps_the_data_skips_the_plots_and_then_plot_draws_the
     p = start("plot", out, cwd=tmp_path)
     wait_for(p, lambda: staging(out), "a first plot drawn")
     _, lines = ctrl_c(p)
+    assert no_process_left(p)
     assert len(lines) == 1 and lines[0].startswith("f16sim plot: interrupted while drawing"), lines
     pngs = sorted(out.glob("*.png"))
     assert all(png_whole(png) for png in pngs) and not list(out.glob(f"*{TEMPORARY}"))
@@ -132,6 +145,7 @@ def test_ctrl_c_while_the_run_draws_its_plots(tmp_path):
     p = start("run", "short.toml", "--out", out, "--mode", "monolithic", cwd=tmp_path)
     wait_for(p, lambda: out.exists() and staging(out), "a first plot drawn")
     _, lines = ctrl_c(p)
+    assert no_process_left(p)  # the processes drawing beside it stopped with it
     assert len(lines) == 1 and lines[0].startswith("f16sim run: interrupted while drawing the plots"), lines
     record = run_json(out)
     pngs = sorted(png.name for png in out.glob("*.png"))

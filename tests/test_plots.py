@@ -80,7 +80,8 @@ def run_signals(closed_loop=False, aircraft="document", turbulence=True):
 
 @pytest.fixture
 def drawn(monkeypatch):
-    """file name -> the figure as it was saved (kept open for inspection)."""
+    """file name -> the figure as it was saved (kept open for inspection): drawn in this process."""
+    monkeypatch.setenv("F16SIM_PLOT_WORKERS", "1")
     figures = {}
     monkeypatch.setattr(plots, "_save", lambda fig, path: figures.__setitem__(path.name, fig))
     yield figures

@@ -59,10 +59,18 @@ def nasa_results(folder: Path, case: str) -> dict[str, tuple[np.ndarray, dict[st
     return runs
 
 
+GEODETIC = ("Airframe.latitude", "Airframe.longitude", "Airframe.altitude")
+
+
+def has_geodetic(signals) -> bool:
+    """Whether the run recorded what ground_track draws."""
+    return all(n in signals for n in GEODETIC)
+
+
 def ground_track(path: Path, time, signals, units, title: str) -> bool:
     """ground_track.png (module docstring); False if the run recorded no latitude and longitude."""
-    names = ("Airframe.latitude", "Airframe.longitude", "Airframe.altitude")
-    if not all(n in signals for n in names):
+    names = GEODETIC
+    if not has_geodetic(signals):
         return False
     fig, axes = plots._grid(1, 2, panel=(4.2, 3.2), top=0.6, bottom=0.6, wspace=1.0)
     track, height = axes[0]

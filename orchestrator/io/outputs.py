@@ -376,6 +376,12 @@ class Interrupted(KeyboardInterrupt):
     kept: list[Path] = []  # the files drawn whole, when the drawing was interrupted
 
 
+class PlotError(RuntimeError):
+    """A plot that could not be drawn: the message names the file and the error, in one line."""
+
+    drawn: list[Path] = []  # the files the other plots wrote
+
+
 def plots_counted(n: int) -> str:
     return f"{n} plot{'s' if n != 1 else ''}"
 
@@ -398,7 +404,8 @@ def drawn_into(output: OutputFolder, draw: Callable[[Path], list[Path]],
     then moved into place and recorded; returns their places. A file replaces one already there
     only if the manifest lists it unchanged (OutputFolderError otherwise, before any is moved).
     Ctrl-C while drawing: the files drawn whole are moved in, the rest removed, and Interrupted
-    says how many were kept."""
+    says how many were kept; a plot that failed (PlotError): the others are moved in, and the
+    error's `drawn` lists them."""
     staging = output.path / f".drawing.{os.getpid()}{TEMPORARY}"
     staging.mkdir()
     try:
@@ -410,6 +417,9 @@ def drawn_into(output: OutputFolder, draw: Callable[[Path], list[Path]],
                                       f"in {output.path}")
             interrupted.kept = kept
             raise interrupted from None
+        except PlotError as exc:  # the other plots are kept
+            exc.drawn = output._move_in(staging, [p.name for p in exc.drawn if whole(staging / p.name)])
+            raise
         return output._move_in(staging, drawn)
     finally:
         shutil.rmtree(staging, ignore_errors=True)

@@ -38,6 +38,7 @@ import numpy as np  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from ...fmus.common.channels import ACTUATOR_CHANNELS  # noqa: E402
+from .outputs import PlotError  # noqa: E402
 
 RAD_UNITS = {"rad": "deg", "rad/s": "deg/s"}
 DPI = 110
@@ -454,7 +455,7 @@ def _ground_track(path: Path, signals, title: str) -> bool:
 def write_plots(folder: Path, time: np.ndarray, signals: dict[str, np.ndarray],
                 units: dict[str, str], title: str = "", aircraft: str = "document",
                 drives: dict[str, str] | None = None, own: tuple[str, ...] = (),
-                earth_model: str = "flat", nasa_results: Path | None = None) -> list[Path]:
+                earth_model: str = "flat", nasa_results: Path | None = None, workers: int = 1) -> list[Path]:
     """Draw every plot whose signals the run recorded; return the files written.
 
     `title` names the run (the scenario's name); `aircraft` is the Airframe's data set, which
@@ -463,57 +464,60 @@ def write_plots(folder: Path, time: np.ndarray, signals: dict[str, np.ndarray],
     says what commands each actuator; `own`: the components that are not the suite's FMUs, each
     drawn on a sheet of its own (<Name>.png). `earth_model`: the Airframe's (a round Earth gets a
     ground track); `nasa_results`: a folder of NASA's check-case results, drawn under a
-    nesc-<case> scenario (earth_plots.py).
+    nesc-<case> scenario (earth_plots.py). `workers`: processes drawing side by side (drawing.py;
+    1: one plot after the other, here; drawing.cores() for one per core): the same files either
+    way. A plot that fails raises PlotError (one line) once the others are drawn.
     """
-    with plt.rc_context(STYLE):
-        written = _write_plots(Path(folder), time, signals, units, title, aircraft, drives, own)
-        from . import earth_plots
+    from . import drawing, earth_plots
 
-        track = Path(folder) / "ground_track.png"  # on a round Earth: latitude and longitude, in place
-        if earth_model != "flat" and earth_plots.ground_track(track, time, signals, units, title):  # of x_N, y_E
-            written = [p for p in written if p != track] + [track]
-        if earth_plots.against_nasa(Path(folder) / "nasa_results.png", time, signals, units, title,
-                                    nasa_results):
-            written.append(Path(folder) / "nasa_results.png")
-        return written
+    folder = Path(folder)
+    with plt.rc_context(STYLE):  # in force in the forked children too
+        round_track = earth_model != "flat" and earth_plots.has_geodetic(signals)
+        jobs = _suite_jobs(folder, time, signals, units, title, aircraft, drives, flat_track=not round_track)
+        last = [drawing.Job("ground_track.png", lambda: _drawn(
+                    folder / "ground_track.png", earth_plots.ground_track, time, signals, units, title), 2)
+                ] if round_track else []  # on a round Earth: latitude and longitude, in place of x_N, y_E
+        last.append(drawing.Job("nasa_results.png", lambda: _drawn(
+            folder / "nasa_results.png", earth_plots.against_nasa, time, signals, units, title, nasa_results), 9))
+        failed = None
+        try:
+            done = drawing.draw_all(jobs + last, workers)
+        except PlotError as exc:
+            failed, done = exc, exc.drawn
+        ends = {job.name for job in last}
+        suite, tail = [p for p in done if p.name not in ends], [p for p in done if p.name in ends]
+        try:  # the components' sheets: named once the suite's are known
+            mine = drawing.draw_all(_own_jobs(folder, time, signals, units, title, drives, own,
+                                              {p.name.lower() for p in done}), workers)
+        except PlotError as exc:
+            failed, mine = failed or exc, exc.drawn
+        if failed is not None:  # said once every other plot is drawn
+            failed.drawn = suite + mine + tail
+            raise failed
+        return suite + mine + tail
+
+
+def _drawn(path: Path, draw, *args) -> list[Path]:
+    """[path] if draw(path, *args) drew it, else []."""
+    return [path] if draw(path, *args) else []
 
 
 OWN_SHEET_PANELS = 12  # a component's sheet: its first outputs, in recorded order
 
 
-def _write_plots(folder: Path, time, signals, units, title: str, aircraft: str,
-                 drives: dict[str, str] | None = None, own: tuple[str, ...] = ()) -> list[Path]:
+def _document_figure(path: Path, time, signals, units, name: str, caption: str, title: str) -> bool:
+    fig, ((ax,),) = _grid(1, 1, panel=(6.0, 2.6), left=0.85, top=0.35, bottom=0.55)
+    values, unit = _signal(signals, units, name)
+    _line(ax, time, values, linewidth=1.0)
+    _panel_title(ax, f"{caption}  {title}")
+    ax.set_ylabel(axis_label(QUANTITIES[name], unit))
+    ax.set_xlabel("time (s)")
+    _save(fig, path)
+    return True
+
+
+def _controllers(folder: Path, time, signals, units, title: str) -> list[Path]:
     written = []
-    for file, name, caption in DOCUMENT_FIGURES:
-        if name in signals:
-            fig, ((ax,),) = _grid(1, 1, panel=(6.0, 2.6), left=0.85, top=0.35, bottom=0.55)
-            values, unit = _signal(signals, units, name)
-            _line(ax, time, values, linewidth=1.0)
-            _panel_title(ax, f"{caption}  {title}")
-            ax.set_ylabel(axis_label(QUANTITIES[name], unit))
-            ax.set_xlabel("time (s)")
-            _save(fig, folder / file)
-            written.append(folder / file)
-    if _sheet(folder / "states.png", time, signals, units,
-              [([f"Airframe.{s}"], None, quantity) for s, quantity in STATES.items()],
-              f"The 22 states  {title}"):
-        written.append(folder / "states.png")
-    if _actuators(folder / "actuators.png", time, signals, units, title, aircraft, drives):
-        written.append(folder / "actuators.png")
-    turbulence = ([f"Environment.turbulence_{a}" for a in "uvw"] + [f"Environment.gust_{a}" for a in "pqr"])
-    off = all(n not in signals or not np.any(signals[n]) for n in turbulence)
-    if _sheet(folder / "turbulence.png", time, signals, units,
-              [([f"Environment.turbulence_{a}"], None, f"turbulence velocity {a}_g") for a in "uvw"]
-              + [([f"Environment.gust_{a}"], None, f"gust rate {a}_g") for a in "pqr"],
-              ("Turbulence off: every component is zero" if off else "Turbulence (body axes)")
-              + f"  {title}", note="turbulence off" if off else ""):
-        written.append(folder / "turbulence.png")
-    if _sensors(folder / "sensors.png", time, signals, units, title):
-        written.append(folder / "sensors.png")
-    if _autopilot(folder / "autopilot.png", time, signals, units, title):
-        written.append(folder / "autopilot.png")
-    if "Commands.course_command" in signals and _ground_track(folder / "ground_track.png", signals, title):
-        written.append(folder / "ground_track.png")
     for controller in sorted({n.split(".", 1)[0] for n in signals if n.endswith(".pitch_attitude_reference")}):
         if _sheet(folder / "controller.png", time, signals, units,
                   [([f"{controller}.pitch_attitude_reference", "Airframe.theta"], ["reference", "response"],
@@ -522,13 +526,56 @@ def _write_plots(folder: Path, time, signals, units, title: str, aircraft: str,
                     "bank angle φ")],
                   f"Closed loop ({controller}): reference vs response  {title}", columns=2):
             written.append(folder / "controller.png")
+    return written
+
+
+def _suite_jobs(folder: Path, time, signals, units, title: str, aircraft: str,
+                drives: dict[str, str] | None, flat_track: bool = True) -> list:
+    """The suite's plots as drawing jobs, in the order their files are listed."""
+    from .drawing import Job
+
+    jobs = [Job(file, lambda file=file, name=name, caption=caption: _drawn(
+                folder / file, _document_figure, time, signals, units, name, caption, title))
+            for file, name, caption in DOCUMENT_FIGURES if name in signals]
+    jobs.append(Job("states.png", lambda: _drawn(
+        folder / "states.png", _sheet, time, signals, units,
+        [([f"Airframe.{s}"], None, quantity) for s, quantity in STATES.items()], f"The 22 states  {title}"),
+        len(STATES)))
+    jobs.append(Job("actuators.png", lambda: _drawn(
+        folder / "actuators.png", _actuators, time, signals, units, title, aircraft, drives), 3 * len(CHANNELS)))
+    turbulence = ([f"Environment.turbulence_{a}" for a in "uvw"] + [f"Environment.gust_{a}" for a in "pqr"])
+    off = all(n not in signals or not np.any(signals[n]) for n in turbulence)
+    jobs.append(Job("turbulence.png", lambda: _drawn(
+        folder / "turbulence.png", _sheet, time, signals, units,
+        [([f"Environment.turbulence_{a}"], None, f"turbulence velocity {a}_g") for a in "uvw"]
+        + [([f"Environment.gust_{a}"], None, f"gust rate {a}_g") for a in "pqr"],
+        ("Turbulence off: every component is zero" if off else "Turbulence (body axes)") + f"  {title}",
+        3, "turbulence off" if off else ""), len(turbulence)))
+    jobs.append(Job("sensors.png", lambda: _drawn(folder / "sensors.png", _sensors, time, signals, units, title),
+                    18))
+    jobs.append(Job("autopilot.png", lambda: _drawn(
+        folder / "autopilot.png", _autopilot, time, signals, units, title), len(AUTOPILOT)))
+    if flat_track and "Commands.course_command" in signals:
+        jobs.append(Job("ground_track.png", lambda: _drawn(folder / "ground_track.png", _ground_track, signals, title)))
+    jobs.append(Job("controller.png", lambda: _controllers(folder, time, signals, units, title), 2))
+    return jobs
+
+
+def _own_jobs(folder: Path, time, signals, units, title: str, drives: dict[str, str] | None,
+              own: tuple[str, ...], taken: set[str]) -> list:
+    """A sheet for each component not of the suite, under a name no other sheet has taken."""
+    from .drawing import Job
+
+    jobs, taken = [], set(taken)
+    driven = {source: target for target, source in (drives or {}).items()}
     for name in own:
-        taken = {p.name.lower() for p in written}  # a case-insensitive file system: Actuators.png is actuators.png
         sheet = folder / (f"{name}.png" if f"{name}.png".lower() not in taken else f"{name}_outputs.png")
         outputs = [n for n in signals if n.startswith(f"{name}.")][:OWN_SHEET_PANELS]
-        driven = {source: target for target, source in (drives or {}).items()}
-        if _sheet(sheet, time, signals, units,
-                  [([n], None, n.split(".", 1)[1] + (f" -> {driven[n]}" if n in driven else "")) for n in outputs],
-                  f"{name}: its outputs  {title}"):
-            written.append(sheet)
-    return written
+        if not outputs:
+            continue  # nothing recorded: no sheet, and its name stays free
+        taken.add(sheet.name.lower())
+        jobs.append(Job(sheet.name, lambda sheet=sheet, name=name, outputs=outputs: _drawn(
+            sheet, _sheet, time, signals, units,
+            [([n], None, n.split(".", 1)[1] + (f" -> {driven[n]}" if n in driven else "")) for n in outputs],
+            f"{name}: its outputs  {title}"), len(outputs)))
+    return jobs

@@ -1,0 +1,126 @@
+"""Plot files drawn side by side: a small pool of processes forked once the data is ready.
+
+Each plot is a job that draws one file (or a few) from data already in memory; the children are
+forked from the drawing process, so they share its data, its imported matplotlib and its style,
+and nothing is pickled but the names of the files drawn. Jobs are handed out largest first (by
+their panels), the results returned in the jobs' order, so the files and their order are the
+same as drawn one after the other.
+
+Ctrl-C: the children ignore it (SIGINT is blocked while they are forked, then ignored in them); the
+drawing process stops them (SIGTERM), waits for them and raises KeyboardInterrupt, so that what was
+drawn whole is kept (outputs.drawn_into) and no process is left behind. A job that fails in a child
+is reported as one line (PlotError, naming the file and the error) once the other jobs are drawn;
+an OSError (a full disk) as the OSError it is.
+"""
+from __future__ import annotations
+
+import errno
+import multiprocessing
+import os
+import signal
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+from .outputs import PlotError
+
+
+@dataclass
+class Job:
+    """One plot: `draw()` writes it and returns the files written (none: nothing to draw)."""
+
+    name: str  # the file it draws, as a failure names it
+    draw: Callable[[], list[Path]]
+    panels: int = 1  # the drawing's cost: jobs are handed out largest first
+
+
+_JOBS: list[Job] = []  # the jobs of the pool being forked: the children find theirs by index
+
+
+WORKERS_VARIABLE = "F16SIM_PLOT_WORKERS"  # processes drawing a run's plots; 1: one after the other
+
+
+def cores() -> int:
+    """The processor cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def plot_workers() -> int:
+    """How many processes draw a run's plots: F16SIM_PLOT_WORKERS if set, else one per core."""
+    value = os.environ.get(WORKERS_VARIABLE)
+    if value is None or value.strip() == "":
+        return cores()
+    if not value.strip().isdigit() or int(value) < 1:
+        raise PlotError(f"{WORKERS_VARIABLE}={value!r}: expected a whole number of processes, 1 or more")
+    return int(value)
+
+
+def _failure(job: Job, exc: Exception) -> tuple:
+    if isinstance(exc, OSError):  # a full disk, a folder that cannot be written: said as the system says it
+        return ("os", exc.errno, exc.strerror or str(exc), exc.filename)
+    words = (str(exc).strip().splitlines() or [""])[0]
+    return ("error", f"drawing {job.name} failed: {type(exc).__name__}{': ' + words if words else ''}")
+
+
+def _draw(index: int) -> tuple[int, list[str], tuple | None]:
+    job = _JOBS[index]
+    try:
+        return index, [str(p) for p in job.draw()], None
+    except Exception as exc:  # reported by the drawing process, in one line
+        return index, [], _failure(job, exc)
+
+
+def _child_start() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the drawing process's to act on
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
+def draw_all(jobs: list[Job], workers: int = 1) -> list[Path]:
+    """Every job drawn, by `workers` processes at most (1: here, one after the other); the files
+    written, in the jobs' order. Raises PlotError (its `drawn`: the files the other jobs wrote)
+    or the OSError of a full disk, after the other jobs are drawn."""
+    workers = min(workers, len(jobs))
+    if workers > 1 and (multiprocessing.current_process().daemon
+                        or "fork" not in multiprocessing.get_all_start_methods()):
+        workers = 1  # a daemonic process (a pool's worker) may not fork workers of its own
+    outcomes: dict[int, tuple[list[str], tuple | None]] = {}
+    if workers <= 1:
+        _JOBS[:] = jobs
+        try:
+            for index in range(len(jobs)):
+                _, files, failure = _draw(index)
+                outcomes[index] = (files, failure)
+        finally:
+            _JOBS.clear()
+    else:
+        _JOBS[:] = jobs
+        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            pool = multiprocessing.get_context("fork").Pool(workers, initializer=_child_start)
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, blocked)  # a Ctrl-C pressed meanwhile lands here
+        try:
+            largest_first = sorted(range(len(jobs)), key=lambda i: -jobs[i].panels)
+            for index, files, failure in pool.imap_unordered(_draw, largest_first):
+                outcomes[index] = (files, failure)
+            pool.close()
+        except BaseException:
+            pool.terminate()  # the children stop where they are; what they drew whole is kept
+            raise
+        finally:
+            pool.join()
+            _JOBS.clear()
+    drawn = [Path(f) for index in sorted(outcomes) for f in outcomes[index][0]]
+    failures = [outcomes[i][1] for i in sorted(outcomes) if outcomes[i][1] is not None]
+    for failure in failures:
+        if failure[0] == "os":
+            raise OSError(failure[1] or errno.EIO, failure[2], failure[3])
+    if failures:
+        more = f" (and {len(failures) - 1} more plot{'s' if len(failures) > 2 else ''} failed)" if len(failures) > 1 else ""
+        error = PlotError(failures[0][1] + more)
+        error.drawn = drawn
+        raise error
+    return drawn
