@@ -1,6 +1,6 @@
 """The whole `f16sim run`, as a user types it: from empty caches, from a warm cache, and JSBSim's.
 
-    python benchmarks/bench_first_run.py [--runs 3] [--scenario document] [--mode fmi]
+    python benchmarks/bench_first_run.py [--runs 3] [--scenario document] [--mode fmi] [--warm-only]
 
 Each run is the command `f16sim run SCENARIO` (plots on) in a child process, timed from start to
 exit: start-up, building or copying the FMUs, flying, writing the run folder and the plots.
@@ -9,6 +9,9 @@ exit: start-up, building or copying the FMUs, flying, writing the run folder and
                temporary folder): everything the first run after installation compiles and builds;
 - new folder:  a fresh working folder, the cache the cold run left (the FMUs copied from it);
 - warm:        the same working folder again (the FMUs in build/fmus up to date).
+
+--warm-only leaves out the cold run: the two warm kinds take the user's own cache, filled first by
+one run that is not timed.
 
 Beside them, JSBSim's F-16 (pip install 'f16sim[bench]'; skipped with a message when missing)
 flying the same duration at the scenario's step in a child process of its own, whole (start-up,
@@ -86,6 +89,8 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=3, help="turns (each: cold, new folder, warm, JSBSim)")
     parser.add_argument("--scenario", default="document")
     parser.add_argument("--mode", choices=("fmi", "monolithic"), default="fmi")
+    parser.add_argument("--warm-only", action="store_true",
+                        help="no cold run: the warm kinds from the user's own cache (filled first, untimed)")
     args = parser.parse_args()
 
     from f16sim.orchestrator.scenario import schema
@@ -97,20 +102,28 @@ def main() -> None:
         have_jsbsim = False
 
     base_env = {k: v for k, v in os.environ.items() if k not in ("F16SIM_BUILD_DIR", "MPLBACKEND")}
-    kinds = ("cold", "new folder", "warm")
+    kinds = ("new folder", "warm") if args.warm_only else ("cold", "new folder", "warm")
     walls = {k: [] for k in kinds} | ({"JSBSim whole": [], "JSBSim loop": []} if have_jsbsim else {})
     cpus = {k: [] for k in walls}
     said = ""
     print(f"load before: {load()}")
     with tempfile.TemporaryDirectory(prefix="bench_first_run_") as tmp:
         root = Path(tmp)
+        command = f16sim_command(args.scenario, args.mode)
+        if args.warm_only:
+            (root / "prime").mkdir()
+            timed(command, root / "prime", base_env)  # the user's cache holds this version's FMUs
         for turn in range(args.runs):
-            cache = root / f"cache-{turn}"
-            cache.mkdir(mode=0o700)
-            env = dict(base_env, XDG_CACHE_HOME=str(cache))
-            command = f16sim_command(args.scenario, args.mode)
+            if args.warm_only:
+                env = base_env
+            else:
+                cache = root / f"cache-{turn}"
+                cache.mkdir(mode=0o700)
+                env = dict(base_env, XDG_CACHE_HOME=str(cache))
             for kind, folder in (("cold", root / f"cold-{turn}"), ("new folder", root / f"new-{turn}"),
                                  ("warm", root / f"new-{turn}")):
+                if kind not in kinds:
+                    continue
                 folder.mkdir(exist_ok=True)
                 wall, cpu, done = timed(command, folder, env)
                 walls[kind].append(wall)
@@ -139,7 +152,8 @@ def main() -> None:
             print(f"{kind} / JSBSim whole (paired): {ratio:.1f}x")
     else:
         print("JSBSim: not installed, its runs are skipped (pip install 'f16sim[bench]')")
-    print("the cold run said:\n  " + "\n  ".join(said.splitlines()))
+    if not args.warm_only:
+        print("the cold run said:\n  " + "\n  ".join(said.splitlines()))
 
 
 if __name__ == "__main__":
