@@ -5,6 +5,8 @@
 """
 from __future__ import annotations
 
+import os
+import shutil
 import sys
 import time
 from datetime import datetime, timezone
@@ -17,7 +19,7 @@ from ..fmus.build import (DEFAULT_BUILD_DIR, build_all, fmu_folder, is_archived,
 from .cosim.budget import TooLarge
 from .cosim.master import RunResult, _CtrlC
 from .cosim.ports import external_fmu, fmu_file
-from .io.outputs import DiskFull, Interrupted, OutputFolder, disk_full, drawn_into, is_disk_full
+from .io.outputs import DiskFull, Interrupted, OutputFolder, disk_full, drawn_into, is_disk_full, staging_folder
 from .io.outputs import PlotError, plots_counted
 from .io.results import RunRecord, claim_run_folder, run_status, run_summary, write_timeseries
 from .provenance import machine, versions
@@ -81,6 +83,23 @@ def run_scenario(which: str | Path | scenarios.Scenario, out: Path | None = None
         if not result.units[f"Commands.{channel}"]:
             result.units[f"Commands.{channel}"] = profile.unit
     summary = {**run_summary(result), "parameters": result.parameters}  # every value each FMU received
+    status = run_status(result)
+    # The plots begin in a process of their own, drawing while this one writes the data.
+    background = _begin_drawing(output, result, sc, nasa_results) if plots and status != "interrupted" else None
+    try:
+        return _write_and_draw(output, record, result, sc, folder, status, summary, plots, background,
+                               nasa_results)
+    finally:
+        if background is not None:
+            background.stop()  # nothing left running (done already when the plots were drawn)
+            shutil.rmtree(staging_folder(output), ignore_errors=True)
+
+
+def _write_and_draw(output: OutputFolder, record: RunRecord, result: RunResult, sc: scenarios.Scenario,
+                    folder: Path, status: str, summary: dict, plots: bool, background,
+                    nasa_results: Path | None) -> tuple[RunResult, Path]:
+    """The data written, then the plots drawn (or taken from `background`, drawing meanwhile),
+    run.json ended with what happened."""
     held = _CtrlC()  # Ctrl-C while the data is written: noted, acted on once it is all on disk
     try:
         write_timeseries(output, result)
@@ -89,7 +108,6 @@ def run_scenario(which: str | Path | scenarios.Scenario, out: Path | None = None
         raise
     finally:
         held.restore()
-    status = run_status(result)
     if status == "interrupted" or held.pressed:
         reason = (f"{result.stop_reason}" if status == "interrupted" else
                   f"interrupted while the data was written (written whole, {result.stop_reason})")
@@ -101,7 +119,8 @@ def run_scenario(which: str | Path | scenarios.Scenario, out: Path | None = None
     drawn = []
     if plots:
         try:
-            drawn = _draw(output, result, sc, nasa_results)
+            drawn = drawn_into(output, (lambda staging: background.wait()) if background is not None
+                               else _drawing(result, sc, nasa_results))
         except Interrupted as exc:
             drawn = plots_counted(len(exc.kept))
             record.end("interrupted", f"interrupted while drawing the plots ({drawn}); f16sim plot {folder} "
@@ -124,17 +143,37 @@ def run_scenario(which: str | Path | scenarios.Scenario, out: Path | None = None
     return result, folder
 
 
-def _draw(output: OutputFolder, result: RunResult, sc: scenarios.Scenario,
-          nasa_results: Path | None = None) -> list[Path]:
-    from .io.drawing import plot_workers
-    from .io.plots import write_plots  # matplotlib (about 0.45 s to import) only when plotting
-
+def _drawing(result: RunResult, sc: scenarios.Scenario, nasa_results: Path | None = None):
+    """draw(folder): the run's plots into `folder` (plots.write_plots, a process per core)."""
     record = system_record(sc.system)
-    return drawn_into(output, lambda staging: write_plots(
-        staging, result.time, result.signals, result.units, title=sc.name, workers=plot_workers(),
-        aircraft=sc.parameters.get("Airframe", {}).get("aircraft", "document"),
-        drives=record["connections"], own=tuple(record["not_of_the_suite"]),
-        earth_model=sc.parameters.get("Airframe", {}).get("earth_model", "flat"), nasa_results=nasa_results))
+
+    def draw(staging: Path) -> list[Path]:
+        from .io.drawing import plot_workers
+        from .io.plots import write_plots  # matplotlib (about 0.45 s to import) only when plotting
+
+        return write_plots(
+            staging, result.time, result.signals, result.units, title=sc.name, workers=plot_workers(),
+            aircraft=sc.parameters.get("Airframe", {}).get("aircraft", "document"),
+            drives=record["connections"], own=tuple(record["not_of_the_suite"]),
+            earth_model=sc.parameters.get("Airframe", {}).get("earth_model", "flat"), nasa_results=nasa_results)
+    return draw
+
+
+def _begin_drawing(output: OutputFolder, result: RunResult, sc: scenarios.Scenario,
+                   nasa_results: Path | None):
+    """The plots drawn into the output's staging folder by a forked process (io/drawing.Background)
+    while the data is written; None where this process cannot fork (no os.fork, or not its main
+    thread): then they are drawn after the data."""
+    import threading
+
+    if not hasattr(os, "fork") or threading.current_thread() is not threading.main_thread():
+        return None
+    from .io.drawing import Background
+
+    staging = staging_folder(output)
+    staging.mkdir(exist_ok=True)
+    draw = _drawing(result, sc, nasa_results)
+    return Background(lambda: draw(staging))
 
 
 def system_record(system) -> dict:

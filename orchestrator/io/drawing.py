@@ -15,6 +15,7 @@ an OSError (a full disk) as the OSError it is.
 from __future__ import annotations
 
 import errno
+import json
 import multiprocessing
 import os
 import signal
@@ -75,6 +76,7 @@ def _draw(index: int) -> tuple[int, list[str], tuple | None]:
 
 def _child_start() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the drawing process's to act on
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # the pool's terminate() ends a child at once
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
@@ -124,3 +126,91 @@ def draw_all(jobs: list[Job], workers: int = 1) -> list[Path]:
         error.drawn = drawn
         raise error
     return drawn
+
+
+def _stopped(signum, frame):
+    raise KeyboardInterrupt  # SIGTERM from the process that started the drawing: stop the pool too
+
+
+class Background:
+    """`draw()` (write_plots into a folder) in a process forked now, while this one goes on (writes
+    the data): the drawing imports matplotlib and draws beside it. wait() returns the files drawn
+    (or raises what draw raised: PlotError with the files drawn, OSError); stop() ends it, its own
+    children with it, and is what Ctrl-C in wait() does before raising KeyboardInterrupt. Ctrl-C is
+    ignored in the drawing process (SIGINT blocked across the fork, then ignored)."""
+
+    def __init__(self, draw: Callable[[], list[Path]]):
+        read, write = os.pipe()
+        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            self.pid = os.fork()
+        except BaseException:
+            signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+            os.close(read)
+            os.close(write)
+            raise
+        if self.pid == 0:  # the drawing process: draws, says what it drew, and leaves without clean-up
+            os.close(read)
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            signal.signal(signal.SIGTERM, _stopped)
+            signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+            try:
+                message = {"drawn": [str(p) for p in draw()]}
+            except PlotError as exc:
+                message = {"error": str(exc), "drawn": [str(p) for p in exc.drawn]}
+            except OSError as exc:
+                message = {"os": [exc.errno, exc.strerror or str(exc), exc.filename]}
+            except KeyboardInterrupt:
+                message = {"stopped": True}
+            except Exception as exc:
+                message = {"error": _failure(Job("the plots", list), exc)[1], "drawn": []}
+            try:
+                os.write(write, json.dumps(message).encode())
+            finally:
+                os._exit(0)
+        signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+        os.close(write)
+        self._read = read
+        self._done = False
+
+    def wait(self) -> list[Path]:
+        try:
+            chunks = []
+            while chunk := os.read(self._read, 65536):
+                chunks.append(chunk)
+        except BaseException:
+            self.stop()
+            raise
+        self._finish()
+        message = json.loads(b"".join(chunks) or b'{"error": "the drawing process ended without a word", "drawn": []}')
+        if "os" in message:
+            raise OSError(message["os"][0] or errno.EIO, message["os"][1], message["os"][2])
+        if "error" in message:
+            error = PlotError(message["error"])
+            error.drawn = [Path(p) for p in message["drawn"]]
+            raise error
+        if message.get("stopped"):
+            raise KeyboardInterrupt
+        return [Path(p) for p in message["drawn"]]
+
+    def stop(self) -> None:
+        """The drawing ended where it is (its pool with it); nothing is left running."""
+        if not self._done:
+            try:
+                os.kill(self.pid, signal.SIGTERM)
+            except ProcessLookupError:
+                pass
+            self._finish()
+
+    def _finish(self) -> None:
+        if not self._done:
+            self._done = True
+            os.close(self._read)
+            while True:
+                try:
+                    os.waitpid(self.pid, 0)
+                    break
+                except ChildProcessError:
+                    break
+                except InterruptedError:
+                    continue

@@ -398,6 +398,11 @@ def png_whole(path: Path) -> bool:
         return False
 
 
+def staging_folder(output: OutputFolder) -> Path:
+    """The temporary folder inside `output` that drawn_into draws into."""
+    return output.path / f".drawing.{os.getpid()}{TEMPORARY}"
+
+
 def drawn_into(output: OutputFolder, draw: Callable[[Path], list[Path]],
                whole: Callable[[Path], bool] = png_whole) -> list[Path]:
     """The files `draw(folder)` writes (plots), drawn into a temporary folder inside the output and
@@ -406,8 +411,8 @@ def drawn_into(output: OutputFolder, draw: Callable[[Path], list[Path]],
     Ctrl-C while drawing: the files drawn whole are moved in, the rest removed, and Interrupted
     says how many were kept; a plot that failed (PlotError): the others are moved in, and the
     error's `drawn` lists them."""
-    staging = output.path / f".drawing.{os.getpid()}{TEMPORARY}"
-    staging.mkdir()
+    staging = staging_folder(output)
+    staging.mkdir(exist_ok=True)  # made already when the drawing began beside other work
     try:
         try:
             drawn = [Path(p).name for p in draw(staging) if (staging / Path(p).name).is_file()]
