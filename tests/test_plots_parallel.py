@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import json
 import multiprocessing
+import os
+import time
 
 import numpy as np
 import pytest
@@ -65,3 +67,50 @@ def test_a_worker_count_that_is_no_count_is_one_line(value, monkeypatch):
     monkeypatch.setenv(drawing.WORKERS_VARIABLE, value)
     with pytest.raises(PlotError, match=f"F16SIM_PLOT_WORKERS='{value}': expected a whole number"):
         drawing.plot_workers()
+
+
+def _alive(pid: int) -> bool:
+    try:
+        status = open(f"/proc/{pid}/status").read()
+    except OSError:
+        return False
+    return "\nState:\tZ" not in status  # a zombie has ended
+
+
+def test_drawing_beside_other_work_gives_the_files_and_a_failure_in_one_line(tmp_path):
+    signals, units = run_signals()
+    (tmp_path / "a").mkdir()
+    background = drawing.Background(lambda: plots.write_plots(tmp_path / "a", TIME, signals, units, workers=2))
+    files = background.wait()
+    assert [p.name for p in files][:6] == ["fig06_alpha.png", "fig07_yaw_rate.png", "fig08_pitch_rate.png",
+                                          "fig09_body_w.png", "fig10_altitude.png", "states.png"]
+    assert all(png_whole(p) for p in files) and not _alive(background.pid)
+    failing = drawing.Background(lambda: _fails(tmp_path / "x.png"))
+    with pytest.raises(PlotError, match=r"^drawing the plots failed: ValueError: no such signal$"):
+        failing.wait()
+
+
+def _sleepers(record):
+    """Two jobs that sleep in a pool of two, after writing their process ids to `record`."""
+    def sleep(n):
+        (record / f"{n}.pid").write_text(str(os.getpid()))
+        time.sleep(60)
+        return []
+    return drawing.draw_all([drawing.Job(f"{n}.png", lambda n=n: sleep(n)) for n in "ab"], workers=2)
+
+
+def test_stopping_the_drawing_ends_it_and_its_pool_at_once(tmp_path):
+    background = drawing.Background(lambda: _sleepers(tmp_path))
+    deadline = time.monotonic() + 60
+    while len(list(tmp_path.glob("*.pid"))) < 2:
+        assert time.monotonic() < deadline, "the pool did not start"
+        time.sleep(0.05)
+    pool = [int(p.read_text()) for p in tmp_path.glob("*.pid")]
+    started = time.monotonic()
+    background.stop()
+    assert time.monotonic() - started < 30  # not the sleepers' minute
+    assert not _alive(background.pid)
+    deadline = time.monotonic() + 10
+    while any(_alive(pid) for pid in pool) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(_alive(pid) for pid in pool)
