@@ -21,9 +21,12 @@
                      is the command on actuators.png
     ground_track.png, nasa_results.png   round-Earth runs, and NESC scenarios against NASA's
                      results (earth_plots.py)
-Angles are drawn in deg (the unit users read), everything else in SI. Lines longer than a panel
-has pixels are drawn as their min/max envelope (`envelope`): the same picture, no peak lost, and
-a fraction of the drawing time.
+Angles are drawn in deg (the unit users read), everything else in SI. A line with more samples
+than its panel has pixel columns is drawn as its envelope at the panel's resolution (`envelope`):
+in each pixel column the samples holding the data's minimum and maximum there, so the line spans
+in every column what the whole line would, every peak kept, for a fraction of the drawing time.
+Each plot is a job (drawing.py): write_plots draws them one after the other or, given workers, in
+processes forked from this one, the same files either way.
 """
 from __future__ import annotations
 
@@ -42,8 +45,7 @@ from .outputs import PlotError  # noqa: E402
 
 RAD_UNITS = {"rad": "deg", "rad/s": "deg/s"}
 DPI = 110
-# Envelope buckets per line: a 4.2-inch panel at 110 dpi is about 400 pixels wide, so 1000
-# buckets (2000 points, min and max of each) leave more than two points per pixel column.
+# The envelope's columns when no panel gives them (envelope without `pixels`).
 ENVELOPE_BUCKETS = 1000
 # One style for every plot, in force while the figures are built and drawn: a grid on every panel
 # (set per panel after the fact, it visits each of the panel's ticks again). Text is drawn as
