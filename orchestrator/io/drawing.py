@@ -11,6 +11,9 @@ drawing process stops them (SIGTERM), waits for them and raises KeyboardInterrup
 drawn whole is kept (outputs.drawn_into) and no process is left behind. A job that fails in a child
 is reported as one line (PlotError, naming the file and the error) once the other jobs are drawn;
 an OSError (a full disk) as the OSError it is.
+
+Background: the whole drawing in one forked process, begun as soon as a run's flight has ended,
+so that it imports matplotlib and draws while the run writes its data (orchestrator/run.py).
 """
 from __future__ import annotations
 
@@ -77,7 +80,7 @@ def _draw(index: int) -> tuple[int, list[str], tuple | None]:
 def _child_start() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the drawing process's to act on
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # the pool's terminate() ends a child at once
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
 
 
 def draw_all(jobs: list[Job], workers: int = 1) -> list[Path]:
@@ -99,7 +102,8 @@ def draw_all(jobs: list[Job], workers: int = 1) -> list[Path]:
             _JOBS.clear()
     else:
         _JOBS[:] = jobs
-        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        # Neither Ctrl-C nor a stop (SIGTERM) while the pool is being made: it is ended whole.
+        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
         try:
             pool = multiprocessing.get_context("fork").Pool(workers, initializer=_child_start)
         finally:
