@@ -27,6 +27,8 @@ base_commands = "document"
 [recording]
 decimation = 10
 """  # monolithic: about 18 times faster than real time, so half a minute of flight to interrupt
+# The plots drawn by two processes whatever the machine's load (io/drawing.py): Ctrl-C reaches both.
+TWO_DRAWING = {**os.environ, "F16SIM_PLOT_WORKERS": "2"}
 SHORT = LONG.replace("duration = 600.0", "duration = 0.5").replace('"long"', '"short"')
 
 
@@ -126,7 +128,7 @@ def test_ctrl_c_in_flight_keeps_the_data_skips_the_plots_and_then_plot_draws_the
     assert time_s[-1] == pytest.approx(record["stop_time_s"], abs=0.01)  # recorded every 10 ms
     assert not list(out.glob("*.png"))
 
-    p = start("plot", out, cwd=tmp_path)
+    p = start("plot", out, cwd=tmp_path, env=TWO_DRAWING)
     wait_for(p, lambda: staging(out), "a first plot drawn")
     _, lines = ctrl_c(p)
     assert no_process_left(p)
@@ -142,7 +144,7 @@ def test_ctrl_c_while_the_run_draws_its_plots(tmp_path):
     """The data is whole; run.json lists only the plots drawn whole, and says "interrupted"."""
     (tmp_path / "short.toml").write_text(SHORT)
     out = tmp_path / "run"
-    p = start("run", "short.toml", "--out", out, "--mode", "monolithic", cwd=tmp_path)
+    p = start("run", "short.toml", "--out", out, "--mode", "monolithic", cwd=tmp_path, env=TWO_DRAWING)
     wait_for(p, lambda: out.exists() and staging(out), "a first plot drawn")
     _, lines = ctrl_c(p)
     assert no_process_left(p)  # the processes drawing beside it stopped with it

@@ -114,3 +114,15 @@ def test_stopping_the_drawing_ends_it_and_its_pool_at_once(tmp_path):
     while any(_alive(pid) for pid in pool) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert not any(_alive(pid) for pid in pool)
+
+
+@pytest.mark.parametrize("load, expected", [(0.3, "cores"), (1.5, "cores"), (40.0, 1)])
+def test_one_process_per_core_unless_other_work_keeps_every_core_busy(load, expected, monkeypatch):
+    """The load average counts this process too: a run alone on the machine has a load of about
+    1, and draws on every core; other work that fills them leaves one drawing process."""
+    monkeypatch.delenv(drawing.WORKERS_VARIABLE, raising=False)
+    monkeypatch.setattr(drawing, "cores", lambda: 2)
+    monkeypatch.setattr(os, "getloadavg", lambda: (load, load, load))
+    assert drawing.plot_workers() == (2 if expected == "cores" else expected)
+    monkeypatch.setenv(drawing.WORKERS_VARIABLE, "3")
+    assert drawing.plot_workers() == 3  # said: as said, whatever the load

@@ -2,8 +2,9 @@
 
 Each plot is a job that draws one file (or a few) from data already in memory; the children are
 forked from the drawing process, so they share its data, its imported matplotlib and its style,
-and nothing is pickled but the names of the files drawn. Jobs are handed out largest first (by
-their panels), the results returned in the jobs' order, so the files and their order are the
+and nothing is pickled but the names of the files drawn. The drawing process draws too (n workers:
+itself and n - 1 children); each takes the next job nobody has taken, largest first (by their
+panels), and the results are returned in the jobs' order, so the files and their order are the
 same as drawn one after the other.
 
 Ctrl-C: the children ignore it (SIGINT is blocked while they are forked, then ignored in them); the
@@ -53,10 +54,16 @@ def cores() -> int:
 
 
 def plot_workers() -> int:
-    """How many processes draw a run's plots: F16SIM_PLOT_WORKERS if set, else one per core."""
+    """How many processes draw a run's plots: F16SIM_PLOT_WORKERS if set, else one per core, or
+    one alone when other work already keeps every core busy (a load average, beside this
+    process, of at least the cores): then a second process only adds what forking it costs."""
     value = os.environ.get(WORKERS_VARIABLE)
     if value is None or value.strip() == "":
-        return cores()
+        try:
+            others = os.getloadavg()[0] - 1.0
+        except OSError:
+            others = 0.0
+        return 1 if others >= cores() else cores()
     if not value.strip().isdigit() or int(value) < 1:
         raise PlotError(f"{WORKERS_VARIABLE}={value!r}: expected a whole number of processes, 1 or more")
     return int(value)
@@ -75,6 +82,22 @@ def _draw(index: int) -> tuple[int, list[str], tuple | None]:
         return index, [str(p) for p in job.draw()], None
     except Exception as exc:  # reported by the drawing process, in one line
         return index, [], _failure(job, exc)
+
+
+_QUEUE: list = []  # [the next place in the order (a shared counter), the jobs' order: largest first]
+
+
+def _take_jobs(_worker: int = 0) -> list[tuple[int, list[str], tuple | None]]:
+    """Jobs drawn one at a time, each the next one nobody has taken, until none is left."""
+    counter, order = _QUEUE
+    drew = []
+    while True:
+        with counter.get_lock():
+            place = counter.value
+            counter.value += 1
+        if place >= len(order):
+            return drew
+        drew.append(_draw(order[place]))
 
 
 def _child_start() -> None:
@@ -102,16 +125,19 @@ def draw_all(jobs: list[Job], workers: int = 1) -> list[Path]:
             _JOBS.clear()
     else:
         _JOBS[:] = jobs
+        context = multiprocessing.get_context("fork")
+        _QUEUE[:] = [context.Value("i", 0), sorted(range(len(jobs)), key=lambda i: -jobs[i].panels)]
         # Neither Ctrl-C nor a stop (SIGTERM) while the pool is being made: it is ended whole.
         blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
         try:
-            pool = multiprocessing.get_context("fork").Pool(workers, initializer=_child_start)
+            pool = context.Pool(workers - 1, initializer=_child_start)  # and this process: one more
         finally:
             signal.pthread_sigmask(signal.SIG_SETMASK, blocked)  # a Ctrl-C pressed meanwhile lands here
         try:
-            largest_first = sorted(range(len(jobs)), key=lambda i: -jobs[i].panels)
-            for index, files, failure in pool.imap_unordered(_draw, largest_first):
-                outcomes[index] = (files, failure)
+            theirs = pool.map_async(_take_jobs, range(workers - 1))
+            drew = _take_jobs()
+            for taken in theirs.get():
+                drew += taken
             pool.close()
         except BaseException:
             pool.terminate()  # the children stop where they are; what they drew whole is kept
@@ -119,6 +145,8 @@ def draw_all(jobs: list[Job], workers: int = 1) -> list[Path]:
         finally:
             pool.join()
             _JOBS.clear()
+            _QUEUE.clear()
+        outcomes = {index: (files, failure) for index, files, failure in drew}
     drawn = [Path(f) for index in sorted(outcomes) for f in outcomes[index][0]]
     failures = [outcomes[i][1] for i in sorted(outcomes) if outcomes[i][1] is not None]
     for failure in failures:
