@@ -376,6 +376,12 @@ class Interrupted(KeyboardInterrupt):
     kept: list[Path] = []  # the files drawn whole, when the drawing was interrupted
 
 
+class PlotError(RuntimeError):
+    """A plot that could not be drawn: the message names the file and the error, in one line."""
+
+    drawn: list[Path] = []  # the files the other plots wrote
+
+
 def plots_counted(n: int) -> str:
     return f"{n} plot{'s' if n != 1 else ''}"
 
@@ -392,15 +398,21 @@ def png_whole(path: Path) -> bool:
         return False
 
 
+def staging_folder(output: OutputFolder) -> Path:
+    """The temporary folder inside `output` that drawn_into draws into."""
+    return output.path / f".drawing.{os.getpid()}{TEMPORARY}"
+
+
 def drawn_into(output: OutputFolder, draw: Callable[[Path], list[Path]],
                whole: Callable[[Path], bool] = png_whole) -> list[Path]:
     """The files `draw(folder)` writes (plots), drawn into a temporary folder inside the output and
     then moved into place and recorded; returns their places. A file replaces one already there
     only if the manifest lists it unchanged (OutputFolderError otherwise, before any is moved).
     Ctrl-C while drawing: the files drawn whole are moved in, the rest removed, and Interrupted
-    says how many were kept."""
-    staging = output.path / f".drawing.{os.getpid()}{TEMPORARY}"
-    staging.mkdir()
+    says how many were kept; a plot that failed (PlotError): the others are moved in, and the
+    error's `drawn` lists them."""
+    staging = staging_folder(output)
+    staging.mkdir(exist_ok=True)  # made already when the drawing began beside other work
     try:
         try:
             drawn = [Path(p).name for p in draw(staging) if (staging / Path(p).name).is_file()]
@@ -410,6 +422,9 @@ def drawn_into(output: OutputFolder, draw: Callable[[Path], list[Path]],
                                       f"in {output.path}")
             interrupted.kept = kept
             raise interrupted from None
+        except PlotError as exc:  # the other plots are kept
+            exc.drawn = output._move_in(staging, [p.name for p in exc.drawn if whole(staging / p.name)])
+            raise
         return output._move_in(staging, drawn)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
