@@ -100,7 +100,7 @@ def main() -> None:
     kinds = ("cold", "new folder", "warm")
     walls = {k: [] for k in kinds} | ({"JSBSim whole": [], "JSBSim loop": []} if have_jsbsim else {})
     cpus = {k: [] for k in walls}
-    said = ""
+    said, compiled = "", []  # compiled: the kernel modules each cold run left in its cache
     print(f"load before: {load()}")
     with tempfile.TemporaryDirectory(prefix="bench_first_run_") as tmp:
         root = Path(tmp)
@@ -117,6 +117,7 @@ def main() -> None:
                 cpus[kind].append(cpu)
                 if kind == "cold":
                     said = done.stderr.strip()
+                    compiled.append(len(list((cache / "f16sim" / "kernels").glob("[!.]*"))))
             if have_jsbsim:
                 wall, cpu, done = timed([sys.executable, "-c", JSBSIM_FLIGHT, str(sc.step), str(sc.duration)],
                                         root, base_env)
@@ -139,6 +140,7 @@ def main() -> None:
             print(f"{kind} / JSBSim whole (paired): {ratio:.1f}x")
     else:
         print("JSBSim: not installed, its runs are skipped (pip install 'f16sim[bench]')")
+    print(f"kernel modules the cold runs compiled: {', '.join(map(str, compiled))}")
     print("the cold run said:\n  " + "\n  ".join(said.splitlines()))
 
 

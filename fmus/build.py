@@ -543,6 +543,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.child:
         name, dest, digest, sources, kind = args.child
+        # The FMU's kernels are compiled into its package under its own names; this process needs
+        # none of its own (the Airframe's build imports its cores for the bundled DaveML models).
+        kernels.use_plain_in_process("building an FMU: its kernels are compiled into its package")
         try:
             _build_here(name, Path(dest), digest, Path(sources), kind, args.child_model)
         except Exception as exc:

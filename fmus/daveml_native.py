@@ -23,13 +23,28 @@ from .daveml.typed import TypedModule, typed_module
 _LOADED: dict[str, object] = {}  # module name -> the loaded extension module
 
 
+def _written(folder: Path, typed: TypedModule) -> Path:
+    """The rendition's module and declarations written into the empty `folder`: its source file."""
+    source = folder / f"{typed.name}.py"
+    source.write_text(typed.python)
+    source.with_suffix(".pxd").write_text(typed.declarations)
+    return source
+
+
+def _compiled_files(typed: dict[str, TypedModule]) -> dict[str, Path]:
+    """The cached extension modules (module name -> file) built from the renditions `typed`, all
+    in one kernel build, each from its own folder (KernelError if they cannot be)."""
+    with tempfile.TemporaryDirectory(prefix="f16sim_daveml_") as folder:
+        sources = {}
+        for i, (module, rendition) in enumerate(typed.items()):
+            (Path(folder) / str(i)).mkdir()
+            sources[module] = _written(Path(folder) / str(i), rendition)
+        return kernels.compiled_modules(sources)
+
+
 def _compiled_file(module: str, typed: TypedModule) -> Path:
     """The cached extension module `module` built from `typed` (KernelError if it cannot be)."""
-    with tempfile.TemporaryDirectory(prefix="f16sim_daveml_") as folder:
-        source = Path(folder) / f"{typed.name}.py"
-        source.write_text(typed.python)
-        source.with_suffix(".pxd").write_text(typed.declarations)
-        return kernels.compiled_module(module, source)
+    return _compiled_files({module: typed})[module]
 
 
 def build(typed: TypedModule) -> tuple[object | None, str]:
@@ -63,18 +78,15 @@ def compile_into_package(package_dir: Path, package: str, folder: str,
     if folder != "airframe" or compiled.kind != kernels.COMPILED:
         return compiled
     from .airframe.nasa_f16 import bundled_functions
-    names = []
-    for fn in bundled_functions():
-        typed = typed_module(fn)
-        name = f"{package}.daveml.{typed.name}"
-        try:
-            location = _compiled_file(name, typed)
-        except kernels.KernelError as exc:  # the FMU works without them, at the Python speed
-            if kernels.requested() == kernels.COMPILED:
-                raise
-            print(f"f16sim: the Airframe's DaveML models run as Python: {str(exc).splitlines()[0]}",
-                  file=sys.stderr)
-            return compiled
+    typed = {f"{package}.daveml.{t.name}": t for t in map(typed_module, bundled_functions())}
+    try:
+        built = _compiled_files(typed)
+    except kernels.KernelError as exc:  # the FMU works without them, at the Python speed
+        if kernels.requested() == kernels.COMPILED:
+            raise
+        print(f"f16sim: the Airframe's DaveML models run as Python: {str(exc).splitlines()[0]}",
+              file=sys.stderr)
+        return compiled
+    for location in built.values():
         (package_dir / "daveml" / location.name).write_bytes(native.verified_bytes(location))
-        names.append(name)
-    return kernels.Kernels(kernels.COMPILED, compiled.modules + tuple(names))
+    return kernels.Kernels(kernels.COMPILED, compiled.modules + tuple(built))

@@ -43,9 +43,9 @@ import importlib.abc
 import importlib.machinery
 import importlib.util
 import os
-import shutil
 import subprocess
 import sys
+import tempfile
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -71,6 +71,7 @@ KERNEL_MODULES: dict[str, tuple[str, ...]] = {
 # Python semantics kept: language level 3, Python division (ZeroDivisionError, float results),
 # bounds and wrap-around checks as in Python; `binding` keeps functions introspectable and picklable.
 CYTHON_DIRECTIVES = ("language_level=3", "binding=True", "embedsignature=True")
+COMPILERS = 2  # Cython processes and C compilers at a time: this machine's cores
 CACHE_KIND = "kernels"  # the kernels' folder in the user's cache (native.cache_folder)
 
 
@@ -142,15 +143,39 @@ def folder_declarations(source: Path) -> list[Path]:
     return sorted(source.parent.glob("*.pxd"))
 
 
-def _module_digest(module: str, source: Path) -> str:
+@dataclass(frozen=True)
+class _Source:
+    """A kernel module's source as read once: its cache digest and its build are of the same bytes
+    (a source edited while the kernels compile gives the next build a new digest, never an entry
+    whose digest names other code)."""
+
+    module: str  # the dotted name it is compiled as
+    path: Path  # the file it was read from (for messages)
+    text: bytes
+    declarations: tuple[tuple[str, bytes], ...]  # (file name, bytes) of the .pxd files beside it
+    digest: str
+
+    @property
+    def file_name(self) -> str:
+        return _file_name(self.module)
+
+
+def _snapshot(module: str, source: Path) -> _Source:
+    """`source` read once (with its folder's declarations) as the module `module`, and its digest."""
+    text = Path(source).read_bytes()
+    declarations = tuple((pxd.name, pxd.read_bytes()) for pxd in folder_declarations(Path(source)))
     h = hashlib.sha256()
     h.update(f"{module}\n{build_key(COMPILED)}\n{' '.join(CYTHON_DIRECTIVES)}\n{sys.version}\n".encode())
     h.update(Path(__file__).read_bytes())  # the recipe (compiled_module) itself
     h.update(Path(native.__file__).read_bytes())  # and how a library is compiled and cached
-    h.update(source.read_bytes() + b"\0")
-    for pxd in folder_declarations(source):  # its own and those it may cimport
-        h.update(pxd.name.encode() + b"\0" + pxd.read_bytes() + b"\0")
-    return h.hexdigest()[:20]
+    h.update(text + b"\0")
+    for name, data in declarations:  # its own and those it may cimport
+        h.update(name.encode() + b"\0" + data + b"\0")
+    return _Source(module, Path(source), text, declarations, h.hexdigest()[:20])
+
+
+def _module_digest(module: str, source: Path) -> str:
+    return _snapshot(module, source).digest
 
 
 def _file_name(module: str) -> str:
@@ -158,10 +183,14 @@ def _file_name(module: str) -> str:
     return module.rpartition(".")[2] + importlib.machinery.EXTENSION_SUFFIXES[0]
 
 
+def _cached_entry(source: _Source) -> Path | None:
+    entry = native.cached(CACHE_KIND, source.digest, (source.file_name,))
+    return entry / source.file_name if entry else None
+
+
 def _cached(module: str, source: Path) -> Path | None:
     """The compiled `module` from the user's cache, verified; None if it is not built yet."""
-    entry = native.cached(CACHE_KIND, _module_digest(module, source), (_file_name(module),))
-    return entry / _file_name(module) if entry else None
+    return _cached_entry(_snapshot(module, source))
 
 
 def _module_name(package: str, relative: str) -> str:
@@ -169,44 +198,108 @@ def _module_name(package: str, relative: str) -> str:
     return f"{package}.{relative[:-3].replace('/', '.')}"
 
 
+def _fits(root: Path, source: _Source) -> bool:
+    """Whether `source` can be staged under `root` beside what is there: its module file is not
+    there yet, and any declarations file of the same name beside it has the same bytes."""
+    python_file = root.joinpath(*source.module.split(".")).with_suffix(".py")
+    return not python_file.exists() and all(
+        not python_file.with_name(name).exists() or python_file.with_name(name).read_bytes() == data
+        for name, data in source.declarations)
+
+
+def _staged(root: Path, source: _Source) -> Path:
+    """`source` written under `root` at its package path (a/b/c.py for a.b.c, each folder a package
+    with its declarations beside it; see _fits): Cython takes the module's full name from that path,
+    looks for its declarations there and names the file so (relative to `root`) in tracebacks.
+    Returns the .py file."""
+    python_file = root.joinpath(*source.module.split(".")).with_suffix(".py")
+    python_file.parent.mkdir(parents=True, exist_ok=True)
+    for package in python_file.relative_to(root).parents:
+        if package != Path("."):
+            (root / package / "__init__.py").touch()
+    python_file.write_bytes(source.text)
+    for name, data in source.declarations:
+        python_file.with_name(name).write_bytes(data)
+    return python_file
+
+
+def _cython(root: Path, python_files: list[Path], what: str) -> None:
+    """Cython's C of each of `python_files` (staged by _staged under `root`) beside it, in one
+    process: Cython's start-up and the loading of its utility code, most of a small module's
+    time, are paid once (about a second each, against 0.3 to 0.8 s of the module's own)."""
+    native.run_build_step([sys.executable, "-m", "cython", "-3", *(f"-X{d}" for d in CYTHON_DIRECTIVES),
+                           *(str(f.relative_to(root)) for f in python_files)], what, cwd=root)
+
+
+def _compiled_from_c(source: _Source, c_file: Path) -> Path:
+    """The extension module of `source` compiled from its C `c_file` into the user's cache (or
+    found there, built by another process meanwhile)."""
+    def build(stage: Path) -> None:
+        native.compile_library([c_file], stage / source.file_name, f"the kernel {source.module}",
+                               includes=[native.python_headers()], cwd=stage)
+
+    return native.built_once(CACHE_KIND, source.digest, (source.file_name,), build) / source.file_name
+
+
 def compiled_module(module: str, source: Path) -> Path:
     """The extension module `module` (dotted name) compiled from `source`, from the user's cache or
     built into it now (native.built_once); KernelError if that cannot be done."""
-    file_name = _file_name(module)
+    return compiled_modules({module: source})[module]
 
-    def build(stage: Path) -> None:
-        c_file = stage / "module.c"
-        # The source at its package path (a/b/c.py for a.b.c): Cython looks for the declarations
-        # of a package module there, and names the file so in tracebacks.
-        python_file = stage.joinpath(*module.split(".")).with_suffix(".py")
-        python_file.parent.mkdir(parents=True)
-        for package in python_file.relative_to(stage).parents:
-            if package != Path("."):
-                (stage / package / "__init__.py").touch()
-        shutil.copyfile(source, python_file)
-        for pxd in folder_declarations(source):
-            shutil.copyfile(pxd, python_file.with_name(pxd.name))
-        what = f"the kernel {module}"
-        native.run_build_step([sys.executable, "-m", "cython", "-3", "--module-name", module,
-                               *(f"-X{d}" for d in CYTHON_DIRECTIVES), str(python_file), "-o", str(c_file)],
-                              what, cwd=stage)
-        native.compile_library([c_file], stage / file_name, what, includes=[native.python_headers()],
-                               cwd=stage)
 
+def _lanes(sources: list[_Source], count: int) -> list[list[_Source]]:
+    """`sources` in `count` lanes of about equal size, each largest first (the longest C compiles
+    start first: the shortest tail)."""
+    lanes: list[list[_Source]] = [[] for _ in range(count)]
+    for source in sorted(sources, key=lambda s: -len(s.text)):
+        min(lanes, key=lambda lane: sum(len(s.text) for s in lane)).append(source)
+    return [lane for lane in lanes if lane]
+
+
+def compiled_modules(sources: dict[str, Path]) -> dict[str, Path]:
+    """compiled_module for each dotted name -> source: those not in the user's cache yet generated
+    by Cython in one process per lane (COMPILERS lanes), each lane's C then compiled in a pool of
+    COMPILERS compilers as soon as its lane is done, largest first."""
+    snapshots = {name: _snapshot(name, path) for name, path in sources.items()}
     try:
-        return native.built_once(CACHE_KIND, _module_digest(module, source), (file_name,), build) / file_name
+        found = {name: _cached_entry(s) for name, s in snapshots.items()}
+        missing = [s for name, s in snapshots.items() if found[name] is None]
+        if missing:
+            found.update(_built(missing))
     except KernelError:
         raise
     except native.NativeBuildError as exc:  # the compiler's failure, or a cache refused
         raise KernelError(str(exc)) from None
+    return {name: found[name] for name in sources}
 
 
-def compiled_modules(sources: dict[str, Path]) -> dict[str, Path]:
-    """compiled_module for each dotted name -> source, two compilers at a time (this machine's cores)."""
-    largest_first = sorted(sources, key=lambda name: -sources[name].stat().st_size)  # the shortest tail
-    with ThreadPoolExecutor(max_workers=min(2, os.cpu_count() or 1)) as pool:
-        futures = {name: pool.submit(compiled_module, name, sources[name]) for name in largest_first}
-        return {name: futures[name].result() for name in sources}
+def _built(missing: list[_Source]) -> dict[str, Path]:
+    """The extension modules of `missing` built into the user's cache: Cython in one process per
+    lane, then each lane's C files compiled in the pool of compilers as soon as its lane is done."""
+    workers = max(1, min(COMPILERS, os.cpu_count() or 1))
+    lanes = _lanes(missing, workers)
+    with tempfile.TemporaryDirectory(dir=native.cache_folder(CACHE_KIND), prefix=".cython-") as work, \
+            ThreadPoolExecutor(max_workers=workers) as compilers, \
+            ThreadPoolExecutor(max_workers=len(lanes)) as generators:
+        trees: list[tuple[Path, list[tuple[_Source, Path]]]] = []  # (root, [(source, staged .py)])
+        for k, lane in enumerate(lanes):
+            lane_trees: dict[Path, list[tuple[_Source, Path]]] = {}
+            for source in lane:  # one tree per lane, unless two modules' declarations clash
+                root = next((r for r in lane_trees if _fits(r, source)), Path(work) / f"{k}-{len(lane_trees)}")
+                lane_trees.setdefault(root, []).append((source, _staged(root, source)))
+            trees += lane_trees.items()
+
+        def generate(root: Path, tree: list[tuple[_Source, Path]]) -> list:
+            try:
+                _cython(root, [python_file for _, python_file in tree], "the kernels")
+            except native.NativeBuildError:  # which module failed: each alone, the first failing one says
+                for source, python_file in tree:
+                    _cython(root, [python_file], f"the kernel {source.module}")
+            return [(s.module, compilers.submit(_compiled_from_c, s, f.with_suffix(".c"))) for s, f in tree]
+
+        generating = [generators.submit(generate, root, tree) for root, tree in trees]
+        compiling = [pair for future in generating for pair in future.result()]
+        return {module: future.result() for module, future in compiling}
 
 
 def fmu_sources(package: str, folder: str, source_root: Path = FMUS_DIR) -> dict[str, Path]:
@@ -294,15 +387,19 @@ def _compiled_in_process(sources: dict[str, Path], choice: str | None) -> Kernel
     if kind == PLAIN:
         return Kernels(PLAIN, reason=reason)
     try:
-        missing = [name for name, source in sources.items() if _cached(name, source) is None]
+        snapshots = {name: _snapshot(name, source) for name, source in sources.items()}
+        missing = [s for s in snapshots.values() if _cached_entry(s) is None]
         if missing:  # a pause of half a minute on a 2-core machine deserves a word
             print(f"f16sim: compiling {len(missing)} kernel module{'s' if len(missing) > 1 else ''} "
                   f"for this process (once per source version; {ENVIRONMENT_VARIABLE}=plain skips this)",
                   file=sys.stderr)
-            _compile_in_child({name: sources[name] for name in missing})
+            # The child compiles the bytes read here (staged copies, same digests), so that a source
+            # edited meanwhile cannot make the entries looked up below differ from those it built.
+            with tempfile.TemporaryDirectory(dir=native.cache_folder(CACHE_KIND), prefix=".sources-") as work:
+                _compile_in_child({s.module: _staged(Path(work) / f"m{i}", s) for i, s in enumerate(missing)})
         modules = {}
-        for name, source in sources.items():
-            modules[name] = _cached(name, source)
+        for name, snapshot in snapshots.items():
+            modules[name] = _cached_entry(snapshot)
             if modules[name] is None:
                 raise native.NativeBuildError(f"compiling the kernel {name} failed: it is not in the cache "
                                               f"after its build")
