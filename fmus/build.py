@@ -425,16 +425,20 @@ def _build_archive(name: str, fmu: Path, digest: str, source_root: Path, library
 def build_all(out_dir: Path = DEFAULT_BUILD_DIR, force: bool = False,
               names: list[str] | None = None, library: str | None = None) -> list[BuildResult]:
     """build_fmu for each of `names` (default all) into `out_dir`: the kernels of every FMU to be
-    built compiled first, all in one pool (kernels.compile_ahead), then two FMUs at a time."""
+    built (and the Airframe's DaveML models, daveml_native.ahead_sources) compiled first, all in one
+    pool (kernels.compile_ahead), then two FMUs at a time."""
     chosen = export_library(library)
     names = names or fmu_names()
     out_dir = Path(out_dir)
     digests = {n: source_digest(n, library=chosen) for n in names}
     ahead = {}
-    for n in names:
-        if force or (recorded_digest(out_dir / f"{n}.fmu") != digests[n] and not is_archived(n, digests[n])):
-            ahead.update(kernels.fmu_sources(package_name(n, digests[n]), fmu_folder(n)))
-    kernels.compile_ahead(ahead)  # what fails here fails again in the FMU's build, which says so
+    with tempfile.TemporaryDirectory(prefix="f16sim_daveml_") as renditions:
+        for n in names:
+            if force or (recorded_digest(out_dir / f"{n}.fmu") != digests[n] and not is_archived(n, digests[n])):
+                ahead.update(kernels.fmu_sources(package_name(n, digests[n]), fmu_folder(n)))
+                ahead.update(daveml_native.ahead_sources(package_name(n, digests[n]), fmu_folder(n),
+                                                         Path(renditions)))
+        kernels.compile_ahead(ahead)  # what fails here fails again in the FMU's build, which says so
     with ThreadPoolExecutor(max_workers=min(2, os.cpu_count() or 1)) as pool:
         return list(pool.map(lambda n: build_fmu(n, out_dir, force, library=chosen), names))
 

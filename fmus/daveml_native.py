@@ -71,16 +71,35 @@ def build(typed: TypedModule) -> tuple[object | None, str]:
     return module, ""
 
 
+def _bundled_renditions(package: str) -> dict[str, TypedModule]:
+    """The Airframe FMU package `package`'s compiled DaveML models: module name -> rendition."""
+    from .airframe.nasa_f16 import bundled_functions
+    return {f"{package}.daveml.{t.name}": t for t in map(typed_module, bundled_functions())}
+
+
+def ahead_sources(package: str, folder: str, into: Path) -> dict[str, Path]:
+    """The DaveML models the build of FMU folder `folder` (packaged as `package`) compiles, written
+    under `into` as compile_into_package writes them (the same digests), for kernels.compile_ahead
+    to compile with the kernels: module name -> source. None but the Airframe's; none either where
+    reading the models would compile this process's own kernels first (they are not settled yet:
+    the Airframe's build then compiles them itself)."""
+    if folder != "airframe" or not kernels.is_settled(kernels.KERNELS):
+        return {}
+    sources = {}
+    for module, rendition in _bundled_renditions(package).items():
+        (into / module).mkdir(parents=True)
+        sources[module] = _written(into / module, rendition)
+    return sources
+
+
 def compile_into_package(package_dir: Path, package: str, folder: str,
                          compiled: kernels.Kernels) -> kernels.Kernels:
     """The Airframe's bundled DaveML models compiled into its staged FMU package (beside its
     daveml package's modules) when its kernels are compiled; `compiled` with their names added."""
     if folder != "airframe" or compiled.kind != kernels.COMPILED:
         return compiled
-    from .airframe.nasa_f16 import bundled_functions
-    typed = {f"{package}.daveml.{t.name}": t for t in map(typed_module, bundled_functions())}
     try:
-        built = _compiled_files(typed)
+        built = _compiled_files(_bundled_renditions(package))
     except kernels.KernelError as exc:  # the FMU works without them, at the Python speed
         if kernels.requested() == kernels.COMPILED:
             raise

@@ -72,6 +72,9 @@ KERNEL_MODULES: dict[str, tuple[str, ...]] = {
 # bounds and wrap-around checks as in Python; `binding` keeps functions introspectable and picklable.
 CYTHON_DIRECTIVES = ("language_level=3", "binding=True", "embedsignature=True")
 COMPILERS = 2  # Cython processes and C compilers at a time: this machine's cores
+# What compiling one module costs, as the first run announces it (docs/kernels.md, "What compiling
+# costs": Cython's C and the C compiler, per module, measured on a 2-core x86-64 machine).
+COMPILE_COST = "1 to 4 s of CPU"
 CACHE_KIND = "kernels"  # the kernels' folder in the user's cache (native.cache_folder)
 
 
@@ -486,6 +489,12 @@ def use_plain_in_process(reason: str) -> Kernels:
             _PENDING.pop(group, None)
             _SETTLED[group] = Kernels(PLAIN, reason=reason)
     return _SETTLED[KERNELS]
+
+
+def is_settled(group: str) -> bool:
+    """Whether importing a module of `group` now would compile nothing: its path is settled (or it
+    was never asked for)."""
+    return group in _SETTLED or group not in _PENDING
 
 
 def in_process() -> Kernels:

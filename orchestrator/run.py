@@ -162,8 +162,10 @@ def announce_builds(models: list[str], build_dir: Path, log: Callable[[str], Non
     if built and log is not None:
         to_compile = kernels.uncached({name: source for m in built for name, source in
                                        kernels.fmu_sources(package_name(m, digests[m]), fmu_folder(m)).items()})
-        compiling = (f"{len(to_compile)} kernel module{'s' if len(to_compile) > 1 else ''} to compile first, "
-                     f"once per source version; {kernels.ENVIRONMENT_VARIABLE}=plain skips this"
+        daveml = " and the Airframe's DaveML models" if "Airframe" in built else ""
+        compiling = (f"{len(to_compile)} kernel module{'s' if len(to_compile) > 1 else ''}{daveml} to compile "
+                     f"first, {kernels.COMPILE_COST} each, two at a time, once per source version (later "
+                     f"runs, from any folder, copy the FMUs); {kernels.ENVIRONMENT_VARIABLE}=plain skips this"
                      if to_compile else "their kernels are in the user's cache")
         log(f"building the {', '.join(built)} FMU{'s' if len(built) > 1 else ''} into {build_dir} "
             f"(new or changed sources; {compiling})")
