@@ -196,3 +196,66 @@ def test_the_first_import_of_a_kernel_compiles_them_where_asked():
     else:
         assert took["core"].endswith(".so") and took["loop"] == "compiled step loop", took
         assert took["kernels"].startswith("compiled kernels"), took
+
+
+def small_package(root: Path, modules: dict[str, str]) -> dict[str, Path]:
+    """Sources of a package `pkg` under `root`: dotted name -> file, from relative path -> text."""
+    sources = {}
+    for relative, text in modules.items():
+        path = root / relative
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+        sources[f"pkg.{relative[:-3].replace('/', '.')}"] = path
+    return sources
+
+
+@needs_compiler
+def test_a_failing_module_in_a_batch_is_named_and_nothing_of_it_is_cached(tmp_path, monkeypatch):
+    """Cython runs once for several modules (a lane); when that fails, the message names the module
+    that failed, not the lane, and the modules that compile are still cached whole or not at all."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    monkeypatch.setattr(kernels, "COMPILERS", 1)  # one lane: all three in one Cython process
+    sources = small_package(tmp_path / "src", {"a/good.py": "X = 1.0\n", "a/broken.py": "def broken(:\n",
+                                               "b/other.py": "def twice(x):\n    return 2.0 * x\n"})
+    with pytest.raises(kernels.KernelError, match=r"compiling the kernel pkg\.a\.broken failed"):
+        kernels.compiled_modules(sources)
+    assert kernels._cached("pkg.a.broken", sources["pkg.a.broken"]) is None
+
+
+@needs_compiler
+def test_a_source_edited_while_its_kernels_compile_gives_the_compiled_modules_read(tmp_path, monkeypatch):
+    """The in-process build compiles in a child what this process read: a source edited meanwhile
+    (an editor, a checkout) cannot leave the process without the entries it looks up after the
+    build ("not in the cache after its build"); the next build compiles the new text anew."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    sources = small_package(tmp_path / "src", {"a/core.py": "def twice(x):\n    return 2.0 * x\n"})
+    child = kernels._compile_in_child
+
+    def edited_meanwhile(staged):  # while the child compiles what it read
+        child(staged)
+        sources["pkg.a.core"].write_text("def twice(x):\n    return x + x\n")
+
+    monkeypatch.setattr(kernels, "_compile_in_child", edited_meanwhile)
+    monkeypatch.setattr(kernels._FINDER, "modules", {})  # this process's finder as it was, afterwards
+    took = kernels._compiled_in_process(sources, kernels.COMPILED)
+    assert took.kind == kernels.COMPILED and took.modules == ("pkg.a.core",), took
+    assert kernels._cached("pkg.a.core", sources["pkg.a.core"]) is None  # the new text: not built yet
+
+
+@needs_compiler
+def test_building_the_airframe_compiles_no_kernel_of_the_building_process(tmp_path):
+    """An FMU's build child imports the Airframe's cores (for its DaveML models) as plain Python:
+    a build from an empty cache compiles the Airframe's kernel modules and DaveML models under its
+    package name, and not the 13 in-process ones besides (f16sim.fmus.*)."""
+    cache = tmp_path / "cache"
+    cache.mkdir(mode=0o700)
+    env = dict(os.environ, XDG_CACHE_HOME=str(cache), **{kernels.ENVIRONMENT_VARIABLE: "compiled"})
+    script = ("import sys; from f16sim.fmus import build; "
+              "r = build.build_fmu('Airframe', sys.argv[1]); print(r.kernels)")
+    done = subprocess.run([sys.executable, "-c", script, str(tmp_path / "out")], capture_output=True,
+                          text=True, env=env, timeout=900)
+    assert done.returncode == 0, done.stderr[-3000:]
+    entries = [e for e in (cache / "f16sim" / "kernels").iterdir() if not e.name.startswith(".")]
+    compiled_in_fmu = int(done.stdout.split("Cython")[1].split(": ")[1].split()[0])  # "...: 9 modules)"
+    assert compiled_in_fmu == len(kernels.KERNEL_MODULES["airframe"]) + 2, done.stdout  # + aero, propulsion
+    assert len(entries) == compiled_in_fmu, sorted(e.name for e in entries)
