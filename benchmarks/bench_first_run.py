@@ -105,7 +105,7 @@ def main() -> None:
     kinds = ("new folder", "warm") if args.warm_only else ("cold", "new folder", "warm")
     walls = {k: [] for k in kinds} | ({"JSBSim whole": [], "JSBSim loop": []} if have_jsbsim else {})
     cpus = {k: [] for k in walls}
-    said = ""
+    said, compiled = "", []  # compiled: the kernel modules each cold run left in its cache
     print(f"load before: {load()}")
     with tempfile.TemporaryDirectory(prefix="bench_first_run_") as tmp:
         root = Path(tmp)
@@ -130,6 +130,7 @@ def main() -> None:
                 cpus[kind].append(cpu)
                 if kind == "cold":
                     said = done.stderr.strip()
+                    compiled.append(len(list((cache / "f16sim" / "kernels").glob("[!.]*"))))
             if have_jsbsim:
                 wall, cpu, done = timed([sys.executable, "-c", JSBSIM_FLIGHT, str(sc.step), str(sc.duration)],
                                         root, base_env)
@@ -153,6 +154,7 @@ def main() -> None:
     else:
         print("JSBSim: not installed, its runs are skipped (pip install 'f16sim[bench]')")
     if not args.warm_only:
+        print(f"kernel modules the cold runs compiled: {', '.join(map(str, compiled))}")
         print("the cold run said:\n  " + "\n  ".join(said.splitlines()))
 
 
