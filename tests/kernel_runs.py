@@ -9,8 +9,8 @@ NASA's, a model pickled and restored mid-run, the derivative at a state set from
 round-Earth model on WGS-84 and on a sphere, the same way, and the flat Earth's geodetic outputs);
 altitude and airspeed changes and several noise blocks in the environment; sample-and-hold and
 noise blocks crossed every few steps in the IMU; rate limits, position stops and both delay
-models in the actuators; the FMI steps of the Sensors, Actuators and Environment cores on a dict
-of FMU variables (step_variables) and the facades' output publishing.
+models in the actuators; the FMI steps of the Sensors, Actuators, Environment and Airframe cores on a values
+block (step_block), the flat Earth's geodetic outputs written into it.
 """
 from __future__ import annotations
 
@@ -135,72 +135,75 @@ def actuators() -> list[float]:
     return values
 
 
-def step_variables() -> list[float]:
-    """The Sensors, Actuators, Environment and Airframe cores' FMI steps (step_variables) on a dict
-    of FMU variables, as their facades make them: inputs read from it, outputs written into it."""
-    from f16sim.fmus.actuators.core import PADE, TABLE_1, TRANSPORT, ActuatorSystem, variable_names
+def step_block() -> list[float]:
+    """The Sensors, Actuators, Environment and Airframe cores' FMI steps (step_block) on a values
+    block laid out as their facades lay it out (common/exchange.py): inputs read from its first
+    slots, outputs written into the slots after them; the flat Earth's geodetic outputs the same."""
+    from f16sim.fmus.actuators.core import PADE, TABLE_1, TRANSPORT, ActuatorSystem
+    from f16sim.fmus.actuators.core import block_layout as actuator_layout
     from f16sim.fmus.airframe import core as airframe_core
-    from f16sim.fmus.environment.core import OUTPUT_NAMES, EnvironmentModel, EnvironmentParameters
+    from f16sim.fmus.airframe.earth_option import ALL_OUTPUT_NAMES, FlatGeodesy
+    from f16sim.fmus.common.earth import GeodeticOrigin
+    from f16sim.fmus.common.exchange import new_block
+    from f16sim.fmus.environment.core import INPUT_NAMES, OUTPUT_NAMES, EnvironmentModel, EnvironmentParameters
     from f16sim.fmus.environment.turbulence import SEVERE, TurbulenceParameters
     from f16sim.fmus.sensors.core import InertialMeasurementUnit
+    from f16sim.fmus.sensors.core import block_layout as imu_layout
 
     values = []
     imu = InertialMeasurementUnit(seed=5, sample_period=0.002, block_size=7)
-    names = [(axis.input_name, axis.measured_name, axis.bias_name) for axis in imu.axes]
-    variables = {}
-    imu.write_outputs(variables)
+    inputs, outputs = imu_layout([(axis.params, axis.axis) for axis in imu.axes])
+    block = new_block(len(inputs) + len(outputs))
+    imu.write_block(block)
     for k in range(STEPS):
-        for i, (true, _, _) in enumerate(names):
-            variables[true] = (i - 2.5) * math.sin((i + 1) * k * H)
-        imu.step_variables(variables, H)
-        values += [variables[n] for _, measured, bias in names for n in (measured, bias)]
+        for i in range(len(inputs)):
+            block[i] = (i - 2.5) * math.sin((i + 1) * k * H)
+        imu.step_block(block, H)
+        values += block[len(inputs):].tolist()
     for model in (PADE, TRANSPORT):
         system = ActuatorSystem(delay_model=model)
-        names = [variable_names(p) for p in TABLE_1]
-        variables = {}
-        system.write_outputs(variables)
+        inputs, outputs = actuator_layout(TABLE_1)
+        block = new_block(len(inputs) + len(outputs))
+        system.write_block(block)
         for k in range(STEPS):
             square = 1.0 if (k // 150) % 2 else -1.0  # beyond the stops, at the rate limit
-            for i, (command, _, _) in enumerate(names):
-                variables[command] = (0.5 * square + 0.1 * math.sin(i * k * H)) * (1e5 if i == 5 else 1.0)
-            system.step_variables(variables, H)
-            values += [variables[n] for _, position, rate in names for n in (position, rate)]
+            for i in range(len(inputs)):
+                block[i] = (0.5 * square + 0.1 * math.sin(i * k * H)) * (1e5 if i == 5 else 1.0)
+            system.step_block(block, H)
+            values += block[len(inputs):].tolist()
     for altitude in (50.0, 400.0, 9000.0):  # low, between low and medium, medium/high scales
         environment = EnvironmentModel(EnvironmentParameters(
             turbulence=TurbulenceParameters(turbulence_intensity=SEVERE, seed=9)))
         environment.reset(altitude, 150.0, H)
-        variables = {}
-        environment.write_outputs(variables)
+        block = new_block(len(INPUT_NAMES) + len(OUTPUT_NAMES))
+        environment.write_block(block)
         for k in range(STEPS // 3):
-            variables.update(altitude=altitude + 0.3 * k, airspeed=150.0 + 20.0 * math.sin(k * H))
-            environment.step_variables(variables, H)
-            values += [variables[n] for n in OUTPUT_NAMES]
+            block[0], block[1] = altitude + 0.3 * k, 150.0 + 20.0 * math.sin(k * H)
+            environment.step_block(block, H)
+            values += block[len(INPUT_NAMES):].tolist()
     airframe = airframe_core.AirframeModel()
-    variables = dict(zip(airframe_core.INPUT_NAMES, airframe_core.DEFAULT_INPUTS))
-    airframe.write_outputs(variables)
+    geodesy = FlatGeodesy(GeodeticOrigin(), airframe.gravity)
+    names = airframe_core.INPUT_NAMES + ALL_OUTPUT_NAMES
+    block = new_block(len(names))
+    for i, value in enumerate(airframe_core.DEFAULT_INPUTS):
+        block[i] = value
+    airframe.write_block(block)
+    geodesy.write_block(block)
     for k in range(STEPS // 3):
-        variables.update(elevator=-0.04 + 0.01 * math.sin(k * H * 7), thrust=2e4,
-                         turbulence_w=math.sin(k * H * 3), gust_q=0.01 * math.cos(k * H))
-        airframe.step_variables(variables, H)
-        values += [variables[n] for n in airframe_core.OUTPUT_NAMES]
+        for name, value in (("elevator", -0.04 + 0.01 * math.sin(k * H * 7)), ("thrust", 2e4),
+                            ("turbulence_w", math.sin(k * H * 3)), ("gust_q", 0.01 * math.cos(k * H))):
+            block[names.index(name)] = value
+        airframe.step_block(block, H)
+        geodesy.write_block(block)
+        values += block[len(airframe_core.INPUT_NAMES):].tolist()
     return values
-
-
-def exchange() -> list[float]:
-    from f16sim.fmus.common.exchange import publish
-
-    names = tuple(f"output_{i}" for i in range(47))
-    namespace = {"parameter": 2.5, **{name: 0.0 for name in names[::2]}}  # half of them new keys
-    for k in range(3):
-        publish(namespace, names, tuple(math.sin(i + k) for i in range(47)))
-    return [namespace[name] for name in names] + [namespace["parameter"], float(len(namespace))]
 
 
 def main() -> None:
     from f16sim.fmus import kernels
 
     runs = {"airframe": airframe, "environment": environment, "sensors": sensors, "actuators": actuators,
-            "step_variables": step_variables, "exchange": exchange}
+            "step_block": step_block}
     report = {name: [float(v).hex() for v in run()] for name, run in runs.items()}
     report["kernels"] = kernels.in_process().kind
     names = {f"f16sim.fmus.{r[:-3].replace('/', '.')}" for rs in kernels.KERNEL_MODULES.values() for r in rs}

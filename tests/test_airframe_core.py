@@ -590,28 +590,37 @@ def test_every_input_is_held_under_its_own_name(aircraft, unused):
     assert model.derivative(model.state) == base
 
 
-def test_an_fmi_step_reads_and_writes_the_variables_by_name():
-    """step_variables (the facade's one call per step) is step with the inputs read from the
-    dictionary by INPUT_NAMES, then every output and below_ground written there by name: bit for
-    bit the values of a twin stepped with step() and read with outputs(); a bad input in the
-    dictionary is refused by name, with nothing advanced."""
+def test_an_fmi_step_reads_and_writes_the_values_block():
+    """step_block (the facade's one call per step) is step with the inputs read from the first
+    slots of the values block (INPUT_NAMES order), then every output written into the slots after
+    them (OUTPUT_NAMES order): bit for bit the values of a twin stepped with step() and read with
+    outputs(); a bad input in the block is refused by name, with nothing advanced."""
+    from f16sim.fmus.common.exchange import new_block
+
     held = dict(zip(INPUT_NAMES, scenario_inputs(throttle=0.4, gust_p=0.01)))
-    by_name, twin = AirframeModel(inputs=list(held.values())), AirframeModel(inputs=list(held.values()))
-    variables = dict(held)
-    by_name.write_outputs(variables)
-    assert {n: variables[n] for n in OUTPUT_NAMES} == twin.outputs()
+    in_block, twin = AirframeModel(inputs=list(held.values())), AirframeModel(inputs=list(held.values()))
+    block = new_block(len(INPUT_NAMES) + len(OUTPUT_NAMES))
+    for i, value in enumerate(held.values()):
+        block[i] = value
+    in_block.write_block(block)
+
+    def outputs() -> dict:
+        return dict(zip(OUTPUT_NAMES, block[len(INPUT_NAMES):].tolist()))
+
+    assert outputs() == twin.outputs()
+    elevator = INPUT_NAMES.index("elevator")
     for k in range(50):
-        variables["elevator"] = held["elevator"] + 1e-3 * k
-        by_name.step_variables(variables, 1e-3)
-        twin.step([variables[n] for n in INPUT_NAMES], 1e-3)
-        assert {n: variables[n] for n in OUTPUT_NAMES} == twin.outputs()
-        assert variables["below_ground"] is False
-    assert by_name.state == twin.state and by_name.inputs == twin.inputs
-    variables["density"] = -1.0
-    before = by_name.state
+        block[elevator] = held["elevator"] + 1e-3 * k
+        in_block.step_block(block, 1e-3)
+        twin.step(block[:len(INPUT_NAMES)].tolist(), 1e-3)
+        assert outputs() == twin.outputs()
+        assert in_block.below_ground is False
+    assert in_block.state == twin.state and in_block.inputs == twin.inputs
+    block[INPUT_NAMES.index("density")] = -1.0
+    before = in_block.state
     with pytest.raises(InputError, match=re.escape("density = -1 is outside the allowed range")):
-        by_name.step_variables(variables, 1e-3)
-    assert by_name.state == before
+        in_block.step_block(block, 1e-3)
+    assert in_block.state == before
 
 
 def test_output_set_holds_the_document_22_states():

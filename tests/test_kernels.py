@@ -42,10 +42,9 @@ def test_compiled_kernels_give_bit_identical_numbers():
     assert all(f.endswith(".so") for f in compiled["files"].values()), compiled["files"]
     assert set(compiled["files"]) == {f"f16sim.fmus.{r[:-3].replace('/', '.')}"
                                       for rs in kernels.KERNEL_MODULES.values() for r in rs}
-    for physics in ("airframe", "environment", "sensors", "actuators", "step_variables"):
+    for physics in ("airframe", "environment", "sensors", "actuators", "step_block"):
         assert len(plain[physics]) > 30000
         assert compiled[physics] == plain[physics], physics
-    assert compiled["exchange"] == plain["exchange"]
 
 
 def test_this_process_uses_the_path_asked_for():

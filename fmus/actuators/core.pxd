@@ -2,6 +2,8 @@
 # actuator channel and the system become extension types with C fields, so a step reads no
 # instance dictionary, and the system calls the channels' steps as C functions.
 # Plain Python ignores this file; core.py stays the one source of the code.
+cimport cython
+
 cdef class ActuatorChannel:
     cdef public object params
     cdef public str delay_model, command_name, position_name, rate_name
@@ -20,5 +22,7 @@ cdef class ActuatorChannel:
 
 cdef class ActuatorSystem:
     cdef public tuple channels
-    cpdef step_variables(self, dict variables, double h)
-    cpdef write_outputs(self, dict variables)
+    @cython.locals(k=Py_ssize_t)
+    cpdef step_block(self, double[::1] values, double h)
+    @cython.locals(k=Py_ssize_t, n=Py_ssize_t)
+    cpdef write_block(self, double[::1] values)

@@ -130,6 +130,14 @@ def variable_names(p: ChannelParameters) -> tuple[str, str, str]:
     return f"{p.name}_cmd", p.name, f"{p.name}_rate"
 
 
+def block_layout(channels: tuple[ChannelParameters, ...]) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """The values block of an ActuatorSystem of `channels` (common/exchange.py): the inputs, each
+    channel's command; the outputs, each channel's position then rate (ActuatorSystem.step_block)."""
+    names = [variable_names(p) for p in channels]
+    return (tuple(command for command, _, _ in names),
+            tuple(name for _, position, rate in names for name in (position, rate)))
+
+
 class ActuatorChannel:
     """One rate- and position-limited second-order actuator with a command delay (eq 18).
 
@@ -286,21 +294,23 @@ class ActuatorSystem:
         for channel, command in zip(self.channels, commands, strict=True):
             channel.step(command, h)
 
-    def step_variables(self, variables: dict, h: float) -> None:
-        """One FMI step: advance all channels by `h` s with their commands read from `variables`,
-        then write their positions and rates there (the FMU's variables by name, variable_names;
-        common/exchange.py)."""
+    def step_block(self, values, h: float) -> None:
+        """One FMI step: advance all channels by `h` s with their commands read from the values
+        block, then write their positions and rates into it (`block_layout`; common/exchange.py)."""
         channel: ActuatorChannel
-        for channel in self.channels:
-            channel.step(variables[channel.command_name], h)
-        self.write_outputs(variables)
+        for k in range(len(self.channels)):
+            channel = self.channels[k]
+            channel.step(values[k], h)
+        self.write_block(values)
 
-    def write_outputs(self, variables: dict) -> None:
-        """Write every channel's position and rate into `variables` under its FMU names."""
+    def write_block(self, values) -> None:
+        """Write every channel's position and rate into its slots of the values block."""
         channel: ActuatorChannel
-        for channel in self.channels:
-            variables[channel.position_name] = channel.position
-            variables[channel.rate_name] = channel.rate
+        n = len(self.channels)
+        for k in range(n):
+            channel = self.channels[k]
+            values[n + 2 * k] = channel.position
+            values[n + 2 * k + 1] = channel.rate
 
     @property
     def positions(self) -> list[float]:

@@ -11,7 +11,7 @@ each declared once (core.ChannelParameters, parameters.py) and listed in paramet
 from __future__ import annotations
 
 from ..common.fmi_frame import SuiteSlave
-from .core import TABLE_1, ActuatorSystem, variable_names
+from .core import TABLE_1, ActuatorSystem, block_layout, variable_names
 from .parameters import PARAMETER_DEFAULTS, PARAMETERS, actuators_from_parameters, rest_position
 
 
@@ -35,6 +35,7 @@ class Actuators(SuiteSlave):
             self.declare_output(position, rest_position(p), p.unit, f"achieved {p.name} position")
             self.declare_output(rate, 0.0, p.rate_unit, f"achieved {p.name} rate")
         self.declare_parameters(PARAMETERS)  # declared once (see parameters.py)
+        self.exchange_block(*block_layout(TABLE_1))  # the core's order (ActuatorSystem.step_block)
 
     def initialize_model(self) -> None:
         setup = actuators_from_parameters({name: getattr(self, name) for name in PARAMETER_DEFAULTS})
@@ -43,10 +44,10 @@ class Actuators(SuiteSlave):
             self._system.reset_to_commands(self.values(self._commands))
         else:
             self._system.reset_to_positions(setup.initial_positions)
-        self._system.write_outputs(self.__dict__)  # the FMI variables are plain instance attributes
+        self._system.write_block(self._values)
 
     def step_model(self, current_time: float, step_size: float) -> None:
-        self._system.step_variables(self.__dict__, step_size)  # reads the commands, writes the outputs
+        self._system.step_block(self._values, step_size)  # reads the commands, writes the outputs
 
     def internal_step(self) -> float:
         return min(channel.max_internal_step for channel in self._system.channels)

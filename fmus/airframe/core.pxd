@@ -16,6 +16,7 @@ ctypedef (double, double, double, double, double, double, double, double, double
 ctypedef (double, double, double, double, double, double, double, double, double) Matrix
 
 # set_inputs' bounds, read from BOUNDED_INPUTS at import (core.py): C doubles
+cdef Py_ssize_t _N_INPUTS
 cdef double _DENSITY_MIN, _SPEED_OF_SOUND_MIN, _THROTTLE_MIN, _THROTTLE_MAX
 
 @cython.locals(a0=double, a1=double, a2=double, a3=double)
@@ -46,6 +47,11 @@ cdef class HeldInputs:
                    wn=double, we=double, wd=double, rho=double, speed_of_sound=double,
                    throttle=double)
     cpdef hold(self, aircraft, inputs)
+    cpdef hold_block(self, aircraft, double[::1] values)
+    cpdef _hold(self, aircraft, double da, double de, double dr, double dy, double dz,
+                double thrust, double tu, double tv, double tw, double pg, double qg, double rg,
+                double wn, double we, double wd, double rho, double speed_of_sound,
+                double throttle)
     cpdef tuple values(self)
 
 cdef class LoadsAtState:
@@ -87,8 +93,9 @@ cdef class AirframeModel:
     cdef Engine _engine
     # called from Python (the facade, trim, linearisation) and from step as C methods
     cpdef set_inputs(self, inputs)
-    @cython.locals(n_sub=Py_ssize_t, dt=double)
     cpdef step(self, inputs, double h)
+    @cython.locals(n_sub=Py_ssize_t, dt=double)
+    cpdef _advance(self, double h)
     @cython.locals(u=double, v=double, w=double, p=double, q=double, r=double, q0=double,
                    q1=double, q2=double, q3=double, z_d=double, held=HeldInputs, at=LoadsAtState,
                    c11=double, c12=double, c13=double, c21=double, c22=double, c23=double,
@@ -107,5 +114,6 @@ cdef class AirframeModel:
                    speed=double, m=double, g=double, lift=double, drag=double, side=double,
                    gamma=double, mu=double, chi=double, phi=double, theta=double, psi=double)
     cpdef tuple output_values(self)
-    cpdef step_variables(self, dict variables, double h)
-    cpdef write_outputs(self, dict variables)
+    cpdef step_block(self, double[::1] values, double h)
+    @cython.locals(outputs=tuple, i=Py_ssize_t)
+    cpdef write_block(self, double[::1] values)

@@ -39,13 +39,11 @@ from __future__ import annotations
 import math
 import math as libm  # the C library's math functions; C calls where compiled (core.pxd)
 from dataclasses import dataclass, fields
-from operator import itemgetter
 from typing import Sequence
 
 from ..common.channels import ACTUATOR_CHANNELS
 from ..common.earth import geopotential_altitude
 from ..common.errors import InputError, ParameterError, check_finite
-from ..common.exchange import publish
 from ..common.parameters import Declaration, check_declared, declared, parameter
 from ..common.steps import MAX_INTERNAL_STEP  # the RK4 step's default ceiling; larger steps are sub-stepped
 from .aircraft import Aircraft, document_aircraft
@@ -59,9 +57,7 @@ INPUT_NAMES: tuple[str, ...] = (
     "turbulence_u", "turbulence_v", "turbulence_w", "gust_p", "gust_q", "gust_r",
     "wind_north", "wind_east", "wind_down", "density", "speed_of_sound", "throttle",
 )
-# The inputs' values from a dictionary of variables by name (a facade's FMI variables), in
-# INPUT_NAMES order: one C-level call.
-input_values = itemgetter(*INPUT_NAMES)
+_N_INPUTS = len(INPUT_NAMES)  # the first output's slot in a values block (common/exchange.py)
 # Sea-level ISA values for the inputs a host has not set yet (all others 0).
 SEA_LEVEL_DENSITY = 1.225  # kg/m^3
 SEA_LEVEL_SPEED_OF_SOUND = 340.294  # m/s
@@ -213,10 +209,26 @@ class HeldInputs:
             raise ValueError(f"{len(inputs)} inputs given, {len(INPUT_NAMES)} expected: {INPUT_NAMES}")
         (da, de, dr, dy, dz, thrust, tu, tv, tw, pg, qg, rg, wn, we, wd,
          rho, speed_of_sound, throttle) = inputs
+        self._hold(aircraft, da, de, dr, dy, dz, thrust, tu, tv, tw, pg, qg, rg, wn, we, wd,
+                   rho, speed_of_sound, throttle)
+
+    def hold_block(self, aircraft: Aircraft, values) -> None:
+        """`hold` of the inputs in the first slots of a values block (INPUT_NAMES order,
+        common/exchange.py)."""
+        self._hold(aircraft, values[0], values[1], values[2], values[3], values[4], values[5],
+                   values[6], values[7], values[8], values[9], values[10], values[11], values[12],
+                   values[13], values[14], values[15], values[16], values[17])
+
+    def _hold(self, aircraft: Aircraft, da: float, de: float, dr: float, dy: float, dz: float,
+              thrust: float, tu: float, tv: float, tw: float, pg: float, qg: float, rg: float,
+              wn: float, we: float, wd: float, rho: float, speed_of_sound: float,
+              throttle: float) -> None:
+        """`hold` of the inputs one by one (INPUT_NAMES order)."""
         # NaN or inf somewhere: the sum is not finite (one sum is cheaper than 18 checks).
         if not libm.isfinite(da + de + dr + dy + dz + thrust + tu + tv + tw + pg + qg + rg + wn + we
                              + wd + rho + speed_of_sound + throttle):
-            for name, value in zip(INPUT_NAMES, inputs):
+            for name, value in zip(INPUT_NAMES, (da, de, dr, dy, dz, thrust, tu, tv, tw, pg, qg, rg,
+                                                 wn, we, wd, rho, speed_of_sound, throttle)):
                 check_finite(InputError, name, value, "any finite value")
         # All finite now: the hard ranges are one comparison each (the checks give the message).
         if not (rho >= _DENSITY_MIN and speed_of_sound >= _SPEED_OF_SOUND_MIN
@@ -490,6 +502,10 @@ class AirframeModel:
     def step(self, inputs: Sequence[float], h: float) -> None:
         """Advance by h seconds with `inputs` (INPUT_NAMES order) held; RK4 sub-steps <= max_internal_step."""
         self.set_inputs(inputs)
+        self._advance(h)
+
+    def _advance(self, h: float) -> None:
+        """Advance by h seconds with the inputs held; RK4 sub-steps <= max_internal_step."""
         n_sub = max(1, int(libm.ceil(h / self.max_internal_step - 1e-9)))
         dt = h / n_sub
         for _ in range(n_sub):
@@ -506,17 +522,19 @@ class AirframeModel:
         k4 = self._evaluate(_advanced(x, dt, k3))
         self._state = _rk4_step(x, k1, k2, k3, k4, dt)
 
-    def step_variables(self, variables: dict, h: float) -> None:
-        """One FMI step: advance by h seconds with the inputs read from `variables` by their names
-        (INPUT_NAMES), then write the outputs there (OUTPUT_NAMES and `below_ground`;
-        common/exchange.py)."""
-        self.step(input_values(variables), h)
-        self.write_outputs(variables)
+    def step_block(self, values, h: float) -> None:
+        """One FMI step: advance by h seconds with the inputs read from the values block
+        (INPUT_NAMES order), then write the outputs into it after them (OUTPUT_NAMES order;
+        common/exchange.py). `below_ground` is the facade's to read."""
+        self._held.hold_block(self.aircraft, values)
+        self._advance(h)
+        self.write_block(values)
 
-    def write_outputs(self, variables: dict) -> None:
-        """Write every output (OUTPUT_NAMES) and `below_ground` into `variables` under its name."""
-        publish(variables, OUTPUT_NAMES, self.output_values())
-        variables["below_ground"] = self.below_ground
+    def write_block(self, values) -> None:
+        """Write every output (OUTPUT_NAMES) into its slot of the values block, after the inputs."""
+        outputs = self.output_values()
+        for i in range(len(outputs)):
+            values[_N_INPUTS + i] = outputs[i]
 
     # -- outputs --------------------------------------------------------------------------------------
     @property

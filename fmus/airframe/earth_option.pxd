@@ -4,7 +4,7 @@
 cimport cython
 from libc cimport math as libm
 
-cdef Py_ssize_t _X_N, _Y_E, _ALTITUDE, _V_NORTH
+cdef Py_ssize_t _X_N, _Y_E, _ALTITUDE, _V_NORTH, _FIRST, _GEODETIC_FIRST
 
 cdef class FlatGeodesy:
     cdef public object origin
@@ -14,6 +14,7 @@ cdef class FlatGeodesy:
                    lat=double, lon=double, sf=double, cf=double, sl=double, cl=double, n=double)
     cpdef tuple values(self, double x_n, double y_e, double altitude, double v_n, double v_e,
                        double v_d)
-    cpdef write_outputs(self, dict variables)
+    @cython.locals(geodetic=tuple, i=Py_ssize_t)
+    cpdef write_block(self, double[::1] values)
 
 cpdef tuple output_values(model, FlatGeodesy geodesy)

@@ -27,13 +27,16 @@ from typing import Sequence
 from ..common import earth
 from ..common.earth import WGS84_ROTATION_RATE, GeodeticOrigin, Planet
 from ..common.errors import ParameterError
-from ..common.exchange import publish
 from ..common.parameters import check_declared, parameter
-from .core import OUTPUT_NAMES, AirframeModel
+from .core import INPUT_NAMES, OUTPUT_NAMES, AirframeModel
 from .round_earth import GEODETIC_OUTPUT_NAMES, RoundEarthAirframeModel
 
 EARTH_MODELS = ("flat", "wgs84", "sphere")
 ALL_OUTPUT_NAMES: tuple[str, ...] = OUTPUT_NAMES + GEODETIC_OUTPUT_NAMES
+# The slots of the outputs in a values block (INPUT_NAMES, then ALL_OUTPUT_NAMES): the first
+# output's, the first geodetic output's.
+_FIRST = len(INPUT_NAMES)
+_GEODETIC_FIRST = _FIRST + len(OUTPUT_NAMES)
 # Where the flat core's outputs that the geodetic ones derive from are (OUTPUT_NAMES order).
 _X_N, _Y_E, _ALTITUDE, _V_NORTH = (OUTPUT_NAMES.index(n) for n in
                                    ("x_N", "y_E", "altitude", "velocity_north"))
@@ -107,13 +110,15 @@ class FlatGeodesy:
     def __reduce__(self):
         return FlatGeodesy, (self.origin, self.gravity)
 
-    def write_outputs(self, variables: dict) -> None:
-        """GEODETIC_OUTPUT_NAMES into `variables` (the facade's FMI variables, common/exchange.py),
-        from the flat core's outputs there (x_N, y_E, altitude, velocity_north/east/down), after
-        the core's own write_outputs."""
-        publish(variables, GEODETIC_OUTPUT_NAMES, self.values(
-            variables["x_N"], variables["y_E"], variables["altitude"], variables["velocity_north"],
-            variables["velocity_east"], variables["velocity_down"]))
+    def write_block(self, values) -> None:
+        """GEODETIC_OUTPUT_NAMES into their slots of the values block (the facade's, laid out as
+        INPUT_NAMES then ALL_OUTPUT_NAMES; common/exchange.py), from the flat core's outputs there
+        (x_N, y_E, altitude, velocity_north/east/down), after the core's own write_block."""
+        geodetic = self.values(values[_FIRST + _X_N], values[_FIRST + _Y_E],
+                               values[_FIRST + _ALTITUDE], values[_FIRST + _V_NORTH],
+                               values[_FIRST + _V_NORTH + 1], values[_FIRST + _V_NORTH + 2])
+        for i in range(len(geodetic)):
+            values[_GEODETIC_FIRST + i] = geodetic[i]
 
     def values(self, x_n: float, y_e: float, altitude: float, v_n: float, v_e: float, v_d: float
                ) -> tuple:

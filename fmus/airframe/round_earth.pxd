@@ -11,6 +11,8 @@ from .aircraft cimport Aerodynamics, Engine
 from .core cimport (HeldInputs, LoadsAtState, Matrix, MassProperties, State, _advanced,
                     _rk4_step, matrix_of_quaternion, wind_axes_and_attitude)
 
+cdef Py_ssize_t _N_INPUTS
+
 # The ECI state is a core.pxd `State` (13 doubles, the flat state's layout, so that core.pxd's RK4
 # stages serve it): vx, vy, vz (m/s, ECI); p, q, r (rad/s); q0..q3 (body relative to ECI); x, y, z
 # (m, ECI); or their time derivatives
@@ -51,8 +53,9 @@ cdef class RoundEarthAirframeModel:
     cdef Aerodynamics _aerodynamics
     cdef Engine _engine
     cpdef set_inputs(self, inputs)
-    @cython.locals(n_sub=Py_ssize_t, i=Py_ssize_t, dt=double, t0=double)
     cpdef step(self, inputs, double h)
+    @cython.locals(n_sub=Py_ssize_t, i=Py_ssize_t, dt=double, t0=double)
+    cpdef _advance(self, double h)
     @cython.locals(theta=double, c=double, s=double, px=double, py=double, lat=double, lon=double,
                    height=double, i11=double, i12=double, i13=double, i21=double, i22=double,
                    i23=double, i31=double, i32=double, i33=double)
@@ -92,5 +95,6 @@ cdef class RoundEarthAirframeModel:
                    r2=double, mu_r3=double, k=double, zz=double, radial=double, x_n=double,
                    y_e=double, n0=double, n1=double, n2=double, n3=double)
     cpdef tuple output_values(self)
-    cpdef step_variables(self, dict variables, double h)
-    cpdef write_outputs(self, dict variables)
+    cpdef step_block(self, double[::1] values, double h)
+    @cython.locals(outputs=tuple, i=Py_ssize_t)
+    cpdef write_block(self, double[::1] values)

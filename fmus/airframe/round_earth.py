@@ -57,12 +57,11 @@ from typing import Sequence
 from ..common import earth
 from ..common.earth import GeodeticOrigin, Planet, geodetic_of_ecef
 from ..common.errors import ParameterError
-from ..common.exchange import publish
 from ..common.parameters import declared
 from ..common.steps import MAX_INTERNAL_STEP
 from .aircraft import Aircraft
-from .core import (DEFAULT_INPUTS, OUTPUT_NAMES, AirframeSettings, HeldInputs, InitialCondition,
-                   LoadsAtState, MassProperties, _advanced, _rk4_step, input_values,
+from .core import (DEFAULT_INPUTS, INPUT_NAMES, OUTPUT_NAMES, AirframeSettings, HeldInputs, InitialCondition,
+                   LoadsAtState, MassProperties, _advanced, _rk4_step,
                    matrix_of_quaternion, quaternion_from_euler, wind_axes_and_attitude)
 
 # The outputs both Earth models add to core.OUTPUT_NAMES (units and descriptions: fmu.py).
@@ -72,6 +71,7 @@ GEODETIC_OUTPUT_NAMES: tuple[str, ...] = (
     "gravity_north", "gravity_east", "gravity_down",
 )
 _ALL_OUTPUT_NAMES = OUTPUT_NAMES + GEODETIC_OUTPUT_NAMES  # output_values' order
+_N_INPUTS = len(INPUT_NAMES)  # the first output's slot in a values block (common/exchange.py)
 
 
 def quaternion_from_matrix(c11: float, c12: float, c13: float, c21: float, c22: float, c23: float,
@@ -231,6 +231,10 @@ class RoundEarthAirframeModel:
         """Advance by h seconds with `inputs` (INPUT_NAMES order) held; RK4 sub-steps
         <= max_internal_step, the local frame taken at the start of each."""
         self.set_inputs(inputs)
+        self._advance(h)
+
+    def _advance(self, h: float) -> None:
+        """Advance by h seconds with the inputs held, as `step` does."""
         n_sub = max(1, int(libm.ceil(h / self.max_internal_step - 1e-9)))
         dt = h / n_sub
         t0 = self.time
@@ -251,17 +255,19 @@ class RoundEarthAirframeModel:
         k4 = self._evaluate(_advanced(x, dt, k3))
         self._state = _rk4_step(x, k1, k2, k3, k4, dt)
 
-    def step_variables(self, variables: dict, h: float) -> None:
-        """One FMI step: advance by h seconds with the inputs read from `variables` by their names
-        (INPUT_NAMES), then write the outputs there (core.OUTPUT_NAMES, GEODETIC_OUTPUT_NAMES and
-        `below_ground`; common/exchange.py), as core.AirframeModel.step_variables does."""
-        self.step(input_values(variables), h)
-        self.write_outputs(variables)
+    def step_block(self, values, h: float) -> None:
+        """One FMI step: advance by h seconds with the inputs read from the values block
+        (INPUT_NAMES order), then write the outputs into it after them (core.OUTPUT_NAMES, then
+        GEODETIC_OUTPUT_NAMES; common/exchange.py), as core.AirframeModel.step_block does."""
+        self._held.hold_block(self.aircraft, values)
+        self._advance(h)
+        self.write_block(values)
 
-    def write_outputs(self, variables: dict) -> None:
-        """Write every output and `below_ground` into `variables` under its name."""
-        publish(variables, _ALL_OUTPUT_NAMES, self.output_values())
-        variables["below_ground"] = self.below_ground
+    def write_block(self, values) -> None:
+        """Write every output into its slot of the values block, after the inputs."""
+        outputs = self.output_values()
+        for i in range(len(outputs)):
+            values[_N_INPUTS + i] = outputs[i]
 
     def derivative(self, x: Sequence[float]) -> list[float]:
         """d(state)/dt at ECI state x (13 values, SI) with the held inputs and frame."""

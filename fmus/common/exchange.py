@@ -1,28 +1,63 @@
-"""How a physics core and its facade exchange a step's values: by name, in a dictionary.
+"""How a physics core and its facade exchange a step's values: through one block of C doubles.
 
-The facades keep every FMI variable as a plain instance attribute (SuiteSlave.get_real and the
-f16sim export library read them by name). A core's `step_variables(variables, h)` is the whole
-step in one call from the facade (`core.step_variables(self.__dict__, h)`): it reads each input
-from `variables` by its name, steps, and writes each output there (`write_outputs(variables)`
-alone at initialisation). The names are the core's own (`OUTPUT_NAMES`, `variable_names`): the
-facade declares its FMI variables with them and the orchestrator connects by them, so each name
-is written once.
+Each FMU instance owns one values block (`new_block`: an `array('d')`, contiguous doubles), with
+one slot per Real input and output, laid out once by the frame (fmi_frame.SuiteSlave
+.exchange_block) in the core's own order: its inputs (a core's INPUT_NAMES), then its outputs
+(OUTPUT_NAMES). The names stay the core's; the slots follow from their order, so each name is
+written once. The parameters and the variables of other types stay attributes of the facade.
 
-A core therefore knows the names of its variables, but not FMI: it imports nothing of pythonfmu
-or of the FMI frame, and the tests step it with a plain dict. The exchange is the core's, not the
-facade's, because the core is compiled with the kernels (fmus/kernels.py) and the facade is not:
-in the core the look-ups and stores are C dictionary operations inside one C call, where the
-facade would make a Python-level read and store per variable and pass the values to the core in a
-Python call. `publish`, compiled with the kernels, is the loop of stores: a C loop there, 4-5
-times cheaper than `namespace.update(zip(names, values))`, which plain Python runs about as fast
-as this loop.
+- A core's `step_block(values, h)` is the whole step in one call from the facade: it reads its
+  inputs from values[0 : n_inputs], steps, and writes its outputs into the slots after them
+  (`write_block(values)` alone at initialisation). Where the core is compiled with the kernels
+  (fmus/kernels.py), `values` is a typed `double[::1]` memoryview (the core's .pxd): reads and
+  writes are C array accesses, with no dictionary and no Python float.
+- The f16sim export library (fmus/export) takes the block's memory once, when the slave is made,
+  with the slot of each Real value reference (`_real_slots`) and one byte per slot saying whether
+  its variable can be set now (`_settable_slots`, kept by the frame with its FMI state machine):
+  fmi2SetReal of an input and fmi2GetReal of an input or output are then C array accesses, with no
+  Python call. The in-process master copies between its bus and the blocks the same way
+  (orchestrator/cosim/in_process_stepping.py).
+- By name, every block variable is still an attribute of the facade (`BlockVariable`, installed on
+  the facade's class): pythonfmu's getters, `SuiteSlave.values`, the tests, a facade that computes
+  by name (the controller) read and write the slot through it.
+
+The block is never resized (the export library holds its memory; an array whose buffer is held
+refuses to be) and an FMU state restores it in place.
 """
 from __future__ import annotations
 
+from array import array
 
-def publish(namespace: dict, names: tuple, values: tuple) -> None:
-    """namespace[names[i]] = values[i] for every i (names and values of the same length)."""
-    if len(values) != len(names):
-        raise ValueError(f"{len(values)} values for {len(names)} names")
-    for i in range(len(names)):
-        namespace[names[i]] = values[i]
+
+def new_block(n: int) -> array:
+    """A values block of n slots, all 0.0."""
+    return array("d", bytes(8 * n))
+
+
+class BlockVariable:
+    """A facade's variable held in its values block, by name: a data descriptor on the facade's
+    class that reads and writes the instance's slot of that name (`_slots`), or, on an instance
+    that holds no such slot (not laid out yet), its instance dictionary."""
+
+    __slots__ = ("name",)
+
+    def __init__(self, name: str):
+        self.name = name
+
+    def __get__(self, instance, owner=None):
+        if instance is None:
+            return self
+        slot = instance._slots.get(self.name)
+        if slot is None:
+            try:
+                return instance.__dict__[self.name]
+            except KeyError:
+                raise AttributeError(self.name) from None
+        return instance._values[slot]
+
+    def __set__(self, instance, value) -> None:
+        slot = instance._slots.get(self.name)
+        if slot is None:
+            instance.__dict__[self.name] = value
+        else:
+            instance._values[slot] = value

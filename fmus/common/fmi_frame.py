@@ -53,6 +53,7 @@ from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from .errors import ModelError
+from .exchange import BlockVariable, new_block
 from .steps import COMMUNICATION_STEP
 from .units import BASE_UNIT_EXPONENTS
 
@@ -128,6 +129,14 @@ class SuiteSlave(Fmi2Slave):
         # The names of the variables that can be set now (Phase.SETTABLE): one set object for the
         # instance's life, updated in place, which the f16sim library reads for fmi2SetReal.
         self._settable: set[str] = set()
+        # The values block (common/exchange.py): one C double per Real input and output, laid out
+        # by `exchange_block`; variable name -> slot, value reference -> slot, and one byte per
+        # slot, 1 while its variable can be set (kept with `_settable`; the f16sim library reads
+        # both buffers). One object each for the instance's life: the library holds their memory.
+        self._values = new_block(0)
+        self._slots: dict[str, int] = {}
+        self._real_slots: dict[int, int] = {}
+        self._settable_slots = bytearray()
         self._failure: Optional[str] = None
         self._phase = Phase.INSTANTIATED
         self._largest_step = 0.0  # s, the longest step allowed now (_enter)
@@ -218,13 +227,48 @@ class SuiteSlave(Fmi2Slave):
         if self._phase in Phase.SETTABLE.get(causality, ()) or self._tunable_now(name):
             self._settable.add(name)
 
+    def exchange_block(self, inputs: tuple | None = None, outputs: tuple | None = None) -> None:
+        """Lay out the values block (common/exchange.py): slot i holds inputs[i], slot
+        len(inputs) + j outputs[j]; by default the Real inputs, then the Real outputs, in their
+        declaration order. A core's own order (its INPUT_NAMES, OUTPUT_NAMES) is given to it here,
+        and must name every Real input and output declared, each once. Called once, after the
+        declarations; each variable's value moves from the instance dictionary into its slot, and
+        its name reads and writes the slot from then on (BlockVariable)."""
+        if self._slots:
+            raise ValueError("the values block is laid out already")
+        declared = {causality: [n for n, c in self._causality.items()
+                                if c == causality and self._real(n)]
+                    for causality in (Fmi2Causality.input, Fmi2Causality.output)}
+        layout = []
+        for causality, given in ((Fmi2Causality.input, inputs), (Fmi2Causality.output, outputs)):
+            names = declared[causality] if given is None else list(given)
+            if sorted(names) != sorted(declared[causality]):
+                raise ValueError(f"the values block's {causality.name}s {names} are not the Real "
+                                 f"{causality.name}s declared, each once: {declared[causality]}")
+            layout += names
+        vrs = {name: vr for vr, name in self._real_names.items()}
+        block = new_block(len(layout))
+        cls = type(self)
+        for slot, name in enumerate(layout):
+            block[slot] = self.__dict__.pop(name)
+            self._slots[name] = slot
+            self._real_slots[vrs[name]] = slot
+            if not isinstance(cls.__dict__.get(name), BlockVariable):
+                setattr(cls, name, BlockVariable(name))
+        self._values = block
+        self._settable_slots = bytearray(len(layout))
+        self._enter(self._phase)
+
+    def _real(self, name: str) -> bool:
+        return name in self._real_names.values()
+
     # -- setting variables: called by pythonfmu's library for every fmi2Set<Type>; the f16sim
-    # library writes the attributes named in `_real_names` itself while they are in `_settable`
-    # (fmus/export), and calls set_real for the others, which refuses them here --
+    # library writes the values block itself for a variable whose slot is settable now
+    # (`_settable_slots`, fmus/export), and calls set_real for the others, which refuses them here --
     def get_real(self, vrs):
-        values, names = self.__dict__, self._real_names  # variables are plain instance attributes
+        names = self._real_names
         try:
-            return [float(values[names[vr]]) for vr in vrs]
+            return [float(getattr(self, names[vr])) for vr in vrs]
         except KeyError as exc:
             raise TypeError(f"Variable with valueReference={exc.args[0]} is not of type Real!") from None
 
@@ -277,6 +321,9 @@ class SuiteSlave(Fmi2Slave):
         self._settable.clear()
         self._settable.update(name for name, causality in self._causality.items()
                               if phase in Phase.SETTABLE.get(causality, ()) or self._tunable_now(name))
+        flags, settable = self._settable_slots, self._settable
+        for name, slot in self._slots.items():
+            flags[slot] = name in settable
 
     def _tunable_now(self, name: str) -> bool:
         """A tunable parameter while stepping (FMI 2.0: settable in Initialized too)."""
@@ -409,10 +456,12 @@ class SuiteSlave(Fmi2Slave):
 
 
     # -- FMU state (called by pythonfmu's binary) --------------------------------------------------
-    # The state is the whole dynamic content of the instance, taken in one deep copy: every FMI
-    # variable's value, the physics core (filter states, delay lines, integrator state, numpy
-    # Generators with their bit-generator state, buffered noise blocks and the position in them),
-    # and the facade's flags (failure, warnings given). One copy of all of it keeps the references
+    # The state is the whole dynamic content of the instance: a copy of the values block (every
+    # Real input and output; restored in place, as the f16sim library holds its memory), and in
+    # one deep copy every other FMI variable's value, the physics core (filter states, delay
+    # lines, integrator state, numpy Generators with their bit-generator state, buffered noise
+    # blocks and the position in them), and the facade's flags (failure, warnings given). One
+    # copy of all of it keeps the references
     # between them (the actuators' output table points into the core's channels) and leaves
     # nothing for a facade to forget, and the phase of the FMI state machine (a state saved
     # before initialisation takes the instance back there). A state can be restored any number
@@ -420,7 +469,7 @@ class SuiteSlave(Fmi2Slave):
     # instantiation (a new slave only if that state could not be taken), pythonfmu's library
     # constructs a new slave.
     def _get_fmu_state(self) -> dict:
-        return {"fmu": type(self).__name__, "build": BUILD,
+        return {"fmu": type(self).__name__, "build": BUILD, "block": new_block(0) + self._values,
                 "attributes": copy.deepcopy({k: v for k, v in vars(self).items()
                                              if k not in self._frame_attributes})}
 
@@ -429,7 +478,12 @@ class SuiteSlave(Fmi2Slave):
             return self._refuse("fmi2SetFMUstate: " + _not_this_build(
                 f"the state of {state.get('fmu')!r} of build {state.get('build')!r}"
                 if isinstance(state, dict) else f"a {type(state).__name__}", type(self).__name__))
+        block = state.get("block")
+        if block is None or len(block) != len(self._values):
+            return self._refuse(f"fmi2SetFMUstate: the state holds {len(block or ())} values of "
+                                f"inputs and outputs, {type(self).__name__} has {len(self._values)}")
         attributes = copy.deepcopy(state["attributes"])
+        self._values[:] = block  # in place: the f16sim library holds the block's memory
         # Exactly the saved state: an attribute made since it was taken (a core built at
         # initialisation, when the state is from before) goes, as it was not there then.
         for name in [k for k in vars(self) if k not in self._frame_attributes and k not in attributes]:
@@ -470,8 +524,7 @@ class SuiteSlave(Fmi2Slave):
     # -- helpers for facades -----------------------------------------------------------------------
     def values(self, names) -> list:
         """Current values of the named variables (facade-side bulk read)."""
-        values = self.__dict__
-        return [values[n] for n in names]
+        return [getattr(self, n) for n in names]
 
 
 def _not_this_build(what: str, this: str) -> str:

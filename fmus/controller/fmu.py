@@ -47,6 +47,7 @@ class Controller(SuiteSlave):
                             "pitch attitude held (captured at engagement: initialisation)")
         self.declare_output("bank_angle_reference", 0.0, "rad", "bank angle held")
         self.declare_parameters(PARAMETERS)  # declared once, as the fields of core.Gains
+        self.exchange_block()  # by name, the inputs and outputs read and write their slots
 
     def initialize_model(self) -> None:
         self._law = ControlLaw(gains_from_parameters({name: getattr(self, name)

@@ -14,7 +14,6 @@ from __future__ import annotations
 from functools import lru_cache
 from pathlib import Path
 
-from ..common.exchange import publish
 from ..common.fmi_frame import SuiteSlave
 from ..daveml.errors import DavemlError, quote
 from .core import DavemlBlock, load_block
@@ -61,6 +60,7 @@ class DavemlFmu(SuiteSlave):
         self._input_names = tuple(s.name for s in block.inputs)
         self._parameter_names = tuple(s.name for s in block.parameters)
         self._output_names = tuple(s.name for s in block.outputs)
+        self.exchange_block(self._input_names, self._output_names)
 
     def initialize_model(self) -> None:
         self._publish()
@@ -69,7 +69,8 @@ class DavemlFmu(SuiteSlave):
         self._publish()
 
     def _publish(self) -> None:
-        values = vars(self)
-        outputs = self._block.evaluate([values[n] for n in self._input_names],
-                                       [values[n] for n in self._parameter_names])
-        publish(values, self._output_names, outputs)
+        """The outputs, into the values block after the inputs (common/exchange.py)."""
+        block, n = self._values, len(self._input_names)
+        outputs = self._block.evaluate(block[:n].tolist(),
+                                       [getattr(self, name) for name in self._parameter_names])
+        block[n:] = type(block)("d", outputs)

@@ -25,12 +25,13 @@ from dataclasses import dataclass, field
 
 from ..common.earth import geometric_altitude
 from ..common.errors import InputError, ParameterError, check_finite, check_range
-from ..common.exchange import publish
 from ..common.parameters import check_declared, parameter
 from ..common.steps import COMMUNICATION_STEP
 from .atmosphere import isa_values
 from .turbulence import DrydenTurbulence, TurbulenceParameters
 
+INPUT_NAMES = ("altitude", "airspeed")  # the order `step` takes them
+_N_INPUTS = len(INPUT_NAMES)  # the first output's slot in the values block
 OUTPUT_NAMES = (
     "temperature", "pressure", "density", "speed_of_sound", "mach", "dynamic_pressure",
     "turbulence_u", "turbulence_v", "turbulence_w", "gust_p", "gust_q", "gust_r",
@@ -111,16 +112,19 @@ class EnvironmentModel:
             self._shear_wind(altitude)
         self._publish(air, airspeed)
 
-    def step_variables(self, variables: dict, step_size: float) -> None:
-        """One FMI step: advance by step_size (s) with the inputs read from `variables` (the FMU's
-        variables by name: altitude, airspeed), then write the outputs there (OUTPUT_NAMES;
+    def step_block(self, values, step_size: float) -> None:
+        """One FMI step: advance by step_size (s) with the inputs read from the values block
+        (INPUT_NAMES order), then write the outputs into it after them (OUTPUT_NAMES order;
         common/exchange.py)."""
-        self.step(variables["altitude"], variables["airspeed"], step_size)
-        self.write_outputs(variables)
+        self.step(values[0], values[1], step_size)
+        self.write_block(values)
 
-    def write_outputs(self, variables: dict) -> None:
-        """Write every output into `variables` under its FMU name (OUTPUT_NAMES)."""
-        publish(variables, OUTPUT_NAMES, self.output_values)
+    def write_block(self, values) -> None:
+        """Write every output into its slot of the values block (OUTPUT_NAMES order, after the
+        inputs)."""
+        outputs = self.output_values
+        for i in range(len(outputs)):
+            values[_N_INPUTS + i] = outputs[i]
 
     def _shear_wind(self, altitude: float) -> None:
         """The sheared wind at geopotential altitude H (module docstring); none without shear."""

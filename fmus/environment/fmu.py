@@ -10,7 +10,7 @@ from __future__ import annotations
 from ..common.fmi_frame import SuiteSlave
 from ..common.steps import COMMUNICATION_STEP
 from .atmosphere import MAX_ALTITUDE, MIN_ALTITUDE
-from .core import OUTPUT_NAMES, EnvironmentModel, EnvironmentParameters
+from .core import INPUT_NAMES, OUTPUT_NAMES, EnvironmentModel, EnvironmentParameters
 from .parameters import PARAMETER_DEFAULTS, PARAMETERS, environment_from_parameters
 from .turbulence import MIN_FILTER_AIRSPEED
 
@@ -60,13 +60,14 @@ class Environment(SuiteSlave):
             unit, text = _OUTPUTS[name]
             self.declare_output(name, at_start.outputs[name], unit, text)
         self.declare_parameters(PARAMETERS)  # declared once, in the cores (see parameters.py)
+        self.exchange_block(INPUT_NAMES, OUTPUT_NAMES)  # the core's order (EnvironmentModel.step_block)
 
     def initialize_model(self) -> None:
         self._model = EnvironmentModel(environment_from_parameters(
             {name: getattr(self, name) for name in PARAMETER_DEFAULTS}))
         # The step size is unknown before the first step: the stationary draw assumes the suite's.
         self._model.reset(self.altitude, self.airspeed, COMMUNICATION_STEP)
-        self._model.write_outputs(self.__dict__)  # the FMI variables are plain instance attributes
+        self._model.write_block(self._values)
 
     def step_model(self, current_time: float, step_size: float) -> None:
-        self._model.step_variables(self.__dict__, step_size)  # reads the inputs, writes the outputs
+        self._model.step_block(self._values, step_size)  # reads the inputs, writes the outputs

@@ -23,11 +23,15 @@
  *   only with loggingOn (and, if fmi2SetDebugLogging named categories, only those).
  * - The module is imported once and its class taken from it; its file is not executed again and
  *   no reference the bridge does not own is released.
- * - fmi2GetReal/fmi2SetReal read and write the slave's attributes directly when it publishes
- *   which attribute each Real value reference is (`_real_names`, fmus/common/fmi_frame.py): the
- *   slave's variables are plain instance attributes, so a read or write is one look-up in its
- *   instance dictionary (as its get_real does), without a Python call per FMI call; a name not
- *   in that dictionary falls back to getattr/setattr.
+ * - fmi2GetReal/fmi2SetReal of the Real inputs and outputs read and write the slave's values
+ *   block (fmus/common/exchange.py: C doubles, one slot per variable), whose memory the bridge
+ *   holds from the slave's making to fmi2FreeInstance: a C array access per value, no Python and
+ *   no lock taken (FMI 2.0 calls on one instance never overlap). A write goes there only while
+ *   the slave's byte of that slot says it can be set (`_settable_slots`, kept by the frame with
+ *   its FMI state machine), else the slave's set_real refuses it and says why. The other Real
+ *   variables (parameters) are read and written in the slave's instance dictionary when it
+ *   publishes which attribute each value reference is (`_real_names`, fmus/common/fmi_frame.py),
+ *   one look-up without a Python call; a name not there falls back to getattr/setattr.
  * - fmi2DoStep calls do_step with the method name interned once and the arguments on the stack.
  * - fmi2Reset sets the FMU state taken at the end of fmi2Instantiate (the state the FMU's
  *   fmi2GetFMUstate gives; the FMUs declare canGetAndSetFMUstate, so it is the whole dynamic
@@ -236,6 +240,10 @@ DEFINE_GETTER(get_real_by_method, fmi2Real, "get_real", PyFloat_AsDouble(item))
 static fmi2Status get_real(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[])
 {
     Instance* inst = (Instance*)c;
+    if (inst->has_block && !python_gone() && block_read(inst, vr, n)) {
+        for (size_t i = 0; i < n; i++) v[i] = inst->values[inst->real_slots[vr[i]]];
+        return fmi2OK;
+    }
     if (python_gone() || !direct_real_access(inst, vr, n)) return get_real_by_method(c, vr, n, v);
     PyGILState_STATE gil = PyGILState_Ensure();
     fmi2Status status = fmi2OK;
@@ -311,6 +319,10 @@ static fmi2Status set_real(fmi2Component c, const fmi2ValueReference vr[], size_
 {
     Instance* inst = (Instance*)c;
     if (python_gone()) return set_real_by_method(c, vr, n, v);
+    if (inst->has_block && block_write(inst, vr, n)) {
+        for (size_t i = 0; i < n; i++) inst->values[inst->real_slots[vr[i]]] = v[i];
+        return fmi2OK;
+    }
     PyGILState_STATE gil = PyGILState_Ensure();
     if (!direct_real_write(inst, vr, n)) {
         PyErr_Clear();

@@ -89,6 +89,88 @@ static void take_real_names(Instance* inst)
     Py_DECREF(names);
 }
 
+static void release_block(Instance* inst)
+{
+    if (inst->has_block) {
+        PyBuffer_Release(&inst->values_view);
+        PyBuffer_Release(&inst->settable_view);
+    }
+    inst->has_block = 0;
+    inst->values = NULL;
+    inst->settable_slots = NULL;
+    inst->n_slots = 0;
+    free(inst->real_slots);
+    inst->real_slots = NULL;
+    inst->n_real_slots = 0;
+}
+
+/* The slave's values block, if it publishes one: `_values` (contiguous C doubles), `_settable_slots`
+ * (one byte per slot) and `_real_slots` {value reference: slot}. Its memory is held until
+ * release_block (fmi2FreeInstance, or a new slave), so fmi2GetReal/fmi2SetReal of the value
+ * references it covers read and write it without Python. A slave without one (a pythonfmu model
+ * on another frame), or with anything else under those names, keeps the other paths. */
+static void take_block(Instance* inst)
+{
+    release_block(inst);
+    PyObject* values = PyObject_GetAttrString(inst->slave, "_values");
+    PyObject* settable = values ? PyObject_GetAttrString(inst->slave, "_settable_slots") : NULL;
+    PyObject* slots = settable ? PyObject_GetAttrString(inst->slave, "_real_slots") : NULL;
+    int ok = slots != NULL && PyDict_Check(slots);
+    int values_held = ok && PyObject_GetBuffer(values, &inst->values_view, PyBUF_WRITABLE | PyBUF_FORMAT) == 0;
+    int settable_held = values_held && PyObject_GetBuffer(settable, &inst->settable_view, PyBUF_SIMPLE) == 0;
+    ok = settable_held && inst->values_view.itemsize == (Py_ssize_t)sizeof(double)
+         && inst->values_view.format != NULL && strcmp(inst->values_view.format, "d") == 0
+         && inst->settable_view.len * (Py_ssize_t)sizeof(double) == inst->values_view.len;
+    Py_ssize_t n_slots = ok ? inst->values_view.len / (Py_ssize_t)sizeof(double) : 0;
+    size_t size = 0;
+    PyObject *key, *value;
+    Py_ssize_t pos = 0;
+    while (ok && PyDict_Next(slots, &pos, &key, &value)) {
+        long vr = PyLong_AsLong(key);
+        long slot = PyLong_AsLong(value);
+        if (vr < 0 || slot < 0 || slot >= n_slots) ok = 0;  /* not the table we expect */
+        else if ((size_t)vr + 1 > size) size = (size_t)vr + 1;
+    }
+    Py_ssize_t* table = ok ? malloc((size ? size : 1) * sizeof(Py_ssize_t)) : NULL;
+    if (table != NULL) {
+        for (size_t i = 0; i < size; i++) table[i] = -1;
+        pos = 0;
+        while (PyDict_Next(slots, &pos, &key, &value))
+            table[PyLong_AsLong(key)] = (Py_ssize_t)PyLong_AsLong(value);
+        inst->has_block = 1;
+        inst->values = (double*)inst->values_view.buf;
+        inst->settable_slots = (const unsigned char*)inst->settable_view.buf;
+        inst->n_slots = n_slots;
+        inst->real_slots = table;
+        inst->n_real_slots = size;
+    } else {
+        if (settable_held) PyBuffer_Release(&inst->settable_view);
+        if (values_held) PyBuffer_Release(&inst->values_view);
+    }
+    Py_XDECREF(values);
+    Py_XDECREF(settable);
+    Py_XDECREF(slots);
+    PyErr_Clear();
+}
+
+/* Every reference has a slot in the values block. */
+int block_read(const Instance* inst, const fmi2ValueReference vr[], size_t n)
+{
+    for (size_t i = 0; i < n; i++)
+        if (vr[i] >= inst->n_real_slots || inst->real_slots[vr[i]] < 0) return 0;
+    return 1;
+}
+
+/* Every reference has a slot in the values block, settable now (else the slave's set_real
+ * refuses the call and says why). */
+int block_write(const Instance* inst, const fmi2ValueReference vr[], size_t n)
+{
+    for (size_t i = 0; i < n; i++)
+        if (vr[i] >= inst->n_real_slots || inst->real_slots[vr[i]] < 0
+            || !inst->settable_slots[inst->real_slots[vr[i]]]) return 0;
+    return 1;
+}
+
 /* The attribute of a Real value reference, or NULL if the direct path does not cover it. */
 PyObject* real_name(const Instance* inst, fmi2ValueReference vr)
 {
@@ -158,6 +240,7 @@ int create_slave(Instance* inst)
     inst->last_successful_time = 0.0;
     inst->wants_to_terminate = 0;
     take_real_names(inst);
+    take_block(inst);
     take_instantiated_state(inst);
     return 1;
 }
@@ -312,6 +395,7 @@ fmi2Component instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String 
                      path ? path : "python3", inst->resources);
         fail(inst, "fmi2Instantiate", advice);
         flush_log(inst);
+        release_block(inst);
         Py_CLEAR(inst->instantiated_state);
         Py_XDECREF(inst->slave_class);
         Py_XDECREF(inst->slave);
@@ -337,6 +421,7 @@ void free_instance(fmi2Component c)
     if (!python_gone()) {
         PyGILState_STATE gil = PyGILState_Ensure();
         clear_real_names(inst);
+        release_block(inst);
         Py_CLEAR(inst->instantiated_state);
         Py_XDECREF(inst->strings);
         Py_XDECREF(inst->log_queue);

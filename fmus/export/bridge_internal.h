@@ -49,6 +49,16 @@ typedef struct Instance {
     size_t n_real_names;
     PyObject* slave_dict;  /* the slave's instance dictionary (new reference), with real_names */
     PyObject* settable;  /* the names of the variables that can be set now (the slave's _settable set) */
+    /* The slave's values block (fmus/common/exchange.py): its Real inputs and outputs as C
+     * doubles, held (PyObject_GetBuffer) from the slave's making to its release, with the slot of
+     * each value reference (-1: none) and the byte per slot that says it can be set now. */
+    Py_buffer values_view, settable_view;
+    int has_block;  /* both views held */
+    double* values;
+    const unsigned char* settable_slots;
+    Py_ssize_t n_slots;
+    Py_ssize_t* real_slots;  /* value reference -> slot, or -1 */
+    size_t n_real_slots;
     PyObject* instantiated_state;  /* _get_fmu_state() right after construction, or NULL */
     double last_successful_time;
     int wants_to_terminate;
@@ -79,5 +89,7 @@ int restore_instantiated_state(Instance* inst);
 PyObject* real_name(const Instance* inst, fmi2ValueReference vr);
 int direct_real_access(const Instance* inst, const fmi2ValueReference vr[], size_t n);
 int direct_real_write(const Instance* inst, const fmi2ValueReference vr[], size_t n);
+int block_read(const Instance* inst, const fmi2ValueReference vr[], size_t n);
+int block_write(const Instance* inst, const fmi2ValueReference vr[], size_t n);
 
 #endif

@@ -25,5 +25,7 @@ cdef class SensorAxis:
 
 cdef class InertialMeasurementUnit:
     cdef public tuple axes
-    cpdef step_variables(self, dict variables, double h)
-    cpdef write_outputs(self, dict variables)
+    @cython.locals(k=Py_ssize_t)
+    cpdef step_block(self, double[::1] values, double h)
+    @cython.locals(k=Py_ssize_t, n=Py_ssize_t)
+    cpdef write_block(self, double[::1] values)

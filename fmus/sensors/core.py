@@ -350,6 +350,16 @@ def variable_names(params: SensorParameters, axis: str) -> tuple[str, str, str, 
             f"{params.name}_bias_{axis}_truth", f"{params.name}_scale_factor_{axis}_truth")
 
 
+def block_layout(axes: list[tuple[SensorParameters, str]]) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """The values block of an InertialMeasurementUnit whose axes are `axes` ((params, axis) in
+    the IMU's order; common/exchange.py): the inputs, each axis's true input; the outputs, every
+    measurement, then every bias contained in one, then every scale factor
+    (InertialMeasurementUnit.step_block)."""
+    names = [variable_names(p, a) for p, a in axes]
+    return (tuple(n[0] for n in names),
+            tuple(n[1] for n in names) + tuple(n[2] for n in names) + tuple(n[3] for n in names))
+
+
 class SensorAxis:
     """One measurement channel (eq 80) of one sensor family, for one body axis.
 
@@ -532,21 +542,26 @@ class InertialMeasurementUnit:
         for axis, value in zip(self.axes, (*specific_force, *angular_rate), strict=True):
             axis.step(value, h)
 
-    def step_variables(self, variables: dict, h: float) -> None:
-        """One FMI step: advance every axis by h seconds with its true input read from `variables`,
-        then write the measurements and biases there (the FMU's variables by name, variable_names;
+    def step_block(self, values, h: float) -> None:
+        """One FMI step: advance every axis by h seconds with its true input read from the values
+        block, then write the measurements, biases and scale factors into it (`block_layout`;
         common/exchange.py)."""
         axis: SensorAxis
-        for axis in self.axes:
-            axis.step(variables[axis.input_name], h)
-        self.write_outputs(variables)
+        for k in range(len(self.axes)):
+            axis = self.axes[k]
+            axis.step(values[k], h)
+        self.write_block(values)
 
-    def write_outputs(self, variables: dict) -> None:
-        """Write every axis's measurement and the bias it contains into `variables` by FMU name."""
+    def write_block(self, values) -> None:
+        """Write every axis's measurement, the bias it contains and its scale factor into their
+        slots of the values block (`block_layout`)."""
         axis: SensorAxis
-        for axis in self.axes:
-            variables[axis.measured_name] = axis.measured
-            variables[axis.bias_name] = axis.bias_truth
+        n = len(self.axes)
+        for k in range(n):
+            axis = self.axes[k]
+            values[n + k] = axis.measured
+            values[2 * n + k] = axis.bias_truth
+            values[3 * n + k] = axis.scale_factor
 
     @property
     def measured(self) -> list[float]:

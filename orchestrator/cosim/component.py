@@ -12,7 +12,7 @@ from typing import Callable, Protocol
 
 import numpy as np
 
-Bus = "np.ndarray | list[float]"  # a run's bus: a float64 array (FMI) or a list (in-process)
+Bus = "np.ndarray | list[float]"  # a run's bus: a float64 array (FMI, in-process) or a list
 
 
 class StepFailure(RuntimeError):
@@ -49,7 +49,8 @@ class Component(Protocol):
     """What the master needs of a component: an FMU through FMI or its facade class in this process.
 
     `bus_kind` is the bus the component binds to: "array" (a float64 numpy array, which an FMU
-    reads and writes in place through its address) or "list" (a Python list of floats, which
+    reads and writes in place through its address, and the in-process master copies to and from
+    the facades' values blocks) or "list" (a Python list of floats, which
     Python code indexes fastest). `bind` prepares the hot loop on a run's bus: it leaves what the
     mode's step path needs of the component (an FMU's calls, a facade's entry), and
     read_outputs(), which writes all its outputs into the bus (after initialisation, or for a

@@ -51,11 +51,11 @@ IN_PROCESS_STEPPING = ("Python step loop" if in_process_stepping.__file__.endswi
 # -- the in-process component (the FMI one: fmi_component.py) --------------------------------------
 class InProcessComponent:
     """The FMU's facade class called directly in this process (no FMI binary, no ctypes). The
-    inputs are set and the outputs read as the f16sim export library does for an FMI call (fmus/export):
-    each Real variable is a plain attribute of the facade, set to a Python float. The bus is a
-    list: no numpy scalars reach the facade, and list indexing is the fastest Python has."""
+    inputs are set and the outputs read as the f16sim export library does for an FMI call
+    (fmus/export): in the slots of the facade's values block (fmus/common/exchange.py), copied
+    from and to the bus, a float64 array as through FMI (in_process_stepping.step_all)."""
 
-    bus_kind = "list"
+    bus_kind = "array"
 
     def __init__(self, name: str, model: str):
         self.name = name
@@ -100,14 +100,15 @@ class InProcessComponent:
         if errors:
             raise StepFailure(self.name, errors[-1])
 
-    def bind(self, wiring: Wiring, bus: list) -> None:
+    def bind(self, wiring: Wiring, bus: np.ndarray) -> None:
         self._binding = (wiring, bus)
         s = self.slave
-        first = wiring.live_first
-        live = (wiring.live, tuple(range(first, first + len(wiring.live))))
-        outputs = (wiring.outputs, tuple(range(first, first + len(wiring.outputs))))
+        first, slots = wiring.live_first, s._slots
+        live = (tuple(slots[n] for n in wiring.live), tuple(range(first, first + len(wiring.live))))
+        outputs = (tuple(slots[n] for n in wiring.outputs), tuple(range(first, first + len(wiring.outputs))))
         # What in_process_stepping.step_all needs of this component (its docstring).
-        self.entry = (s, vars(s), s.log_queue, wiring.inputs, tuple(wiring.sources.tolist()), live, outputs)
+        self.entry = (s, s._values, s.log_queue, tuple(slots[n] for n in wiring.inputs),
+                      tuple(wiring.sources.tolist()), live, outputs)
         read_all = _getter(attrgetter, wiring.outputs)
         all_span = slice(wiring.live_first, wiring.live_first + len(wiring.outputs))
 
