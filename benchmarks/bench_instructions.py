@@ -8,8 +8,9 @@ Per FMU (default: every FMU of CASES), each built from the current sources, inst
 initialised (the Environment with moderate turbulence), then stepped as the master steps it:
 - through FMI: the shared library's own functions, fmi2SetReal of inputs that change every step,
   fmi2DoStep, fmi2GetReal of every Real output, the ctypes calls from Python included;
-- `--in-process`: the facade as the in-process master steps it (master.InProcessComponent): the
-  inputs written into its attributes, do_step, every Real output read back.
+- `--in-process`: the facade as the in-process master steps it (master.InProcessComponent bound
+  to a bus of its inputs and every Real output, one call of in_process_stepping.step_all: the
+  inputs copied in, do_step, every Real output copied onto the bus).
 Only the stepping loop is counted (callgrind collects inside functools.reduce, which runs it; 20
 warm-up steps with a first step's imports run before), not imports, the build or instantiation.
 
@@ -34,7 +35,6 @@ import shutil
 import subprocess
 import sys
 import tempfile
-from operator import attrgetter
 from pathlib import Path
 
 # name -> (parameters, inputs that change every step and their base values)
@@ -95,20 +95,26 @@ def _fmi_stepping(fmu_path: str, name: str, steps: int) -> None:
 
 
 def _in_process_stepping(name: str, steps: int) -> None:
-    from f16sim.orchestrator.cosim.master import InProcessComponent
+    import numpy as np
+
+    from f16sim.orchestrator.cosim.component import Wiring
+    from f16sim.orchestrator.cosim.master import InProcessComponent, step_all
 
     parameters, inputs = CASES[name]
     component = InProcessComponent(name, name)
     component.initialize(parameters, {}, 0.0)
-    slave = component.slave
-    attributes, names, base = vars(slave), list(inputs), list(inputs.values())
-    read_outputs, do_step = attrgetter(*component.real_outputs()), slave.do_step
+    names, base, outputs = tuple(inputs), list(inputs.values()), tuple(component.real_outputs())
+    # The bus of the master's in-process runs: the inputs, then every output; bound as it binds.
+    size = len(names) + len(outputs)
+    bus = [0.0] * size if component.bus_kind == "list" else np.zeros(size)
+    component.bind(Wiring(inputs=names, sources=np.arange(len(names), dtype=np.intp), live=(),
+                          live_first=len(names), recorded=outputs, record_first=0, outputs=outputs), bus)
+    entries, first = (component.entry,), len(names)
 
     def step(time: float, k: int) -> float:
-        attributes.update(zip(names, _input_values(base, k)))
-        if not do_step(time, 1e-3):
+        bus[:first] = _input_values(base, k)
+        if step_all(entries, bus, bus, time, 1e-3, True) >= 0:
             raise RuntimeError(f"{name}: the step at t = {time:g} s failed")
-        read_outputs(slave)
         return time + 1e-3
 
     _counted_loop(step, steps)

@@ -78,7 +78,7 @@ class EnvironmentModel:
 
     After either, `output_values` holds the value of every output (OUTPUT_NAMES order) at the end
     of the step, and `outputs` maps their names to them. Where the module is compiled, the model is
-    an extension type (core.pxd) and the FMI step (`step_variables`) one C call into it.
+    an extension type (core.pxd) and the FMI step (`step_block`) one C call into it.
     """
 
     def __init__(self, params: EnvironmentParameters = EnvironmentParameters()):
