@@ -98,6 +98,7 @@ def _in_process_stepping(name: str, steps: int) -> None:
     import numpy as np
 
     from f16sim.orchestrator.cosim.component import Wiring
+    from f16sim.orchestrator.cosim import in_process_stepping
     from f16sim.orchestrator.cosim.master import InProcessComponent, step_all
 
     parameters, inputs = CASES[name]
@@ -109,11 +110,11 @@ def _in_process_stepping(name: str, steps: int) -> None:
     bus = [0.0] * size if component.bus_kind == "list" else np.zeros(size)
     component.bind(Wiring(inputs=names, sources=np.arange(len(names), dtype=np.intp), live=(),
                           live_first=len(names), recorded=outputs, record_first=0, outputs=outputs), bus)
-    entries, first = (component.entry,), len(names)
+    entries, first, view = (component.entry,), len(names), in_process_stepping.block_view(bus)
 
     def step(time: float, k: int) -> float:
         bus[:first] = _input_values(base, k)
-        if step_all(entries, bus, bus, time, 1e-3, True) >= 0:
+        if step_all(entries, view, view, time, 1e-3, True) >= 0:
             raise RuntimeError(f"{name}: the step at t = {time:g} s failed")
         return time + 1e-3
 

@@ -5,6 +5,9 @@
 cimport cython
 
 
+cpdef block_view(double[::1] values)
+
+
 @cython.locals(k=Py_ssize_t, i=Py_ssize_t, values="double[::1]", answer=object,
                input_slots=tuple, input_sources=tuple, slots=tuple, positions=tuple)
 cpdef int step_all(tuple components, double[::1] source, double[::1] bus, double t, double h,

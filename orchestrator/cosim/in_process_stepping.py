@@ -18,6 +18,14 @@ from __future__ import annotations
 from ...fmus.common.fmi_frame import OK as STEP_OK  # the usual answer of a facade's do_step
 
 
+def block_view(values):
+    """`values` (a facade's values block, or the bus) as step_all takes it fastest: compiled, a
+    memoryview of this module's own, which a typed memoryview takes without asking the object
+    for its buffer again (made once per run, where a step would otherwise ask at every step);
+    plain, the object itself. The view holds the object's memory: it is never resized."""
+    return values
+
+
 def step_all(components: tuple, source, bus, t: float, h: float, recorded: bool) -> int:
     """Step each of `components` (in order) over [t, t + h]; return -1, or the index of the first
     whose step was refused (the components after it are not stepped). `source` and `bus` are
@@ -25,7 +33,7 @@ def step_all(components: tuple, source, bus, t: float, h: float, recorded: bool)
     outputs go.
 
     A component is the tuple (facade, values, log, input_slots, input_sources, live, outputs): its
-    facade; the facade's values block; its log queue, emptied after each step; the block slot of
+    facade; the facade's values block (as `block_view` gives it); its log queue, emptied after each step; the block slot of
     each of its inputs and the position of each one's source in `source`; and two (slots, bus
     positions) pairs of its outputs: the live ones, read every step, and all of them, read on a
     recorded step.

@@ -107,7 +107,7 @@ class InProcessComponent:
         live = (tuple(slots[n] for n in wiring.live), tuple(range(first, first + len(wiring.live))))
         outputs = (tuple(slots[n] for n in wiring.outputs), tuple(range(first, first + len(wiring.outputs))))
         # What in_process_stepping.step_all needs of this component (its docstring).
-        self.entry = (s, s._values, s.log_queue, tuple(slots[n] for n in wiring.inputs),
+        self.entry = (s, in_process_stepping.block_view(s._values), s.log_queue, tuple(slots[n] for n in wiring.inputs),
                       tuple(wiring.sources.tolist()), live, outputs)
         read_all = _getter(attrgetter, wiring.outputs)
         all_span = slice(wiring.live_first, wiring.live_first + len(wiring.outputs))
@@ -506,10 +506,11 @@ def _stepper(plan: RunPlan, components: dict[str, Component], bus: Bus
     if not all(isinstance(c, InProcessComponent) for c in ordered):
         return fmi_stepper(ordered, bus, plan.jacobi)
     entries, jacobi = tuple(c.entry for c in ordered), plan.jacobi
+    bus_view = in_process_stepping.block_view(bus)
 
     def step(t: float, h: float, recorded: bool) -> None:
-        source = bus.copy() if jacobi else bus  # Jacobi: every input sees the values at t
-        failed = step_all(entries, source, bus, t, h, recorded)
+        source = bus.copy() if jacobi else bus_view  # Jacobi: every input sees the values at t
+        failed = step_all(entries, source, bus_view, t, h, recorded)
         if failed >= 0:
             ordered[failed].refused()
     return step, f"in-process, {IN_PROCESS_STEPPING}"
