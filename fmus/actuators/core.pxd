@@ -26,3 +26,5 @@ cdef class ActuatorSystem:
     cpdef step_block(self, double[::1] values, double h)
     @cython.locals(k=Py_ssize_t, n=Py_ssize_t)
     cpdef write_block(self, double[::1] values)
+
+cpdef block_view(double[::1] values)

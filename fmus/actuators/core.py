@@ -319,3 +319,9 @@ class ActuatorSystem:
     @property
     def rates(self) -> list[float]:
         return [c.rate for c in self.channels]
+
+
+def block_view(values):
+    """`values`, a values block, as this module's step_block takes it fastest
+    (common/exchange.py: made once per instance)."""
+    return values

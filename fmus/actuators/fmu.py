@@ -11,7 +11,7 @@ each declared once (core.ChannelParameters, parameters.py) and listed in paramet
 from __future__ import annotations
 
 from ..common.fmi_frame import SuiteSlave
-from .core import TABLE_1, ActuatorSystem, block_layout, variable_names
+from .core import TABLE_1, ActuatorSystem, block_layout, block_view, variable_names
 from .parameters import PARAMETER_DEFAULTS, PARAMETERS, actuators_from_parameters, rest_position
 
 
@@ -36,6 +36,7 @@ class Actuators(SuiteSlave):
             self.declare_output(rate, 0.0, p.rate_unit, f"achieved {p.name} rate")
         self.declare_parameters(PARAMETERS)  # declared once (see parameters.py)
         self.exchange_block(*block_layout(TABLE_1))  # the core's order (ActuatorSystem.step_block)
+        self._views["core"] = block_view(self._values)
 
     def initialize_model(self) -> None:
         setup = actuators_from_parameters({name: getattr(self, name) for name in PARAMETER_DEFAULTS})
@@ -47,7 +48,7 @@ class Actuators(SuiteSlave):
         self._system.write_block(self._values)
 
     def step_model(self, current_time: float, step_size: float) -> None:
-        self._system.step_block(self._values, step_size)  # reads the commands, writes the outputs
+        self._system.step_block(self._views["core"], step_size)  # reads the commands, writes the outputs
 
     def internal_step(self) -> float:
         return min(channel.max_internal_step for channel in self._system.channels)

@@ -609,3 +609,9 @@ def document_scenario_commands(density: float, aircraft: AircraftData = F16_DOCU
     drag_coefficient = ac.CD0 + ac.CD_alpha2 * initial.alpha ** 2 + ac.CD_de * abs(elevator)
     thrust = 0.5 * density * initial.airspeed ** 2 * ac.wing_area * drag_coefficient
     return dict.fromkeys(ACTUATOR_CHANNELS, 0.0) | {"elevator": elevator, "thrust": thrust}
+
+
+def block_view(values):
+    """`values`, a values block, as this module's step_block takes it fastest
+    (common/exchange.py: made once per instance)."""
+    return values

@@ -18,3 +18,5 @@ cdef class FlatGeodesy:
     cpdef write_block(self, double[::1] values)
 
 cpdef tuple output_values(model, FlatGeodesy geodesy)
+
+cpdef block_view(double[::1] values)

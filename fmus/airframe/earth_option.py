@@ -28,6 +28,7 @@ from ..common import earth
 from ..common.earth import WGS84_ROTATION_RATE, GeodeticOrigin, Planet
 from ..common.errors import ParameterError
 from ..common.parameters import check_declared, parameter
+from . import core, round_earth
 from .core import INPUT_NAMES, OUTPUT_NAMES, AirframeModel
 from .round_earth import GEODETIC_OUTPUT_NAMES, RoundEarthAirframeModel
 
@@ -78,6 +79,14 @@ def airframe_model(setup, inputs: Sequence[float]):
                              setup.max_internal_step)
     return RoundEarthAirframeModel(setup.aircraft, setup.initial, setup.planet, setup.origin,
                                    inputs, setup.max_internal_step)
+
+
+def model_block_view(model, values):
+    """`values`, a values block, as `model` (an `airframe_model`) takes it fastest: its module's
+    block_view (common/exchange.py)."""
+    if isinstance(model, RoundEarthAirframeModel):
+        return round_earth.block_view(values)
+    return core.block_view(values)
 
 
 def flat_geodesy(setup) -> "FlatGeodesy | None":
@@ -135,3 +144,9 @@ class FlatGeodesy:
                 -sf * sl * v_n + cl * v_e - cf * sl * v_d,
                 cf * v_n - sf * v_d,
                 0.0, 0.0, self.gravity)
+
+
+def block_view(values):
+    """`values`, a values block, as this module's step_block takes it fastest
+    (common/exchange.py: made once per instance)."""
+    return values

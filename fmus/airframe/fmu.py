@@ -26,7 +26,8 @@ from ..common.channels import ACTUATOR_CHANNELS
 from ..common.fmi_frame import SuiteSlave
 from ..common.earth import GeodeticOrigin
 from .core import BOUNDED_INPUTS, DEFAULT_INPUTS, INPUT_NAMES, AirframeModel
-from .earth_option import ALL_OUTPUT_NAMES, FlatGeodesy, airframe_model, flat_geodesy, output_values
+from .earth_option import (ALL_OUTPUT_NAMES, FlatGeodesy, airframe_model, block_view, flat_geodesy,
+                           model_block_view, output_values)
 from .parameters import PARAMETER_DEFAULTS, PARAMETERS, airframe_from_parameters
 
 # name -> (unit, description, min, max); the actuator positions in ACTUATOR_CHANNELS order
@@ -145,19 +146,21 @@ class Airframe(SuiteSlave):
                             "true when altitude < 0 (no ground model; a warning is logged once)")
         self.declare_parameters(PARAMETERS)  # declared once, in the cores (see parameters.py)
         self.exchange_block(INPUT_NAMES, ALL_OUTPUT_NAMES)  # the cores' order (step_block)
+        self._views["geodesy"] = block_view(self._values)
 
     def initialize_model(self) -> None:
         setup = airframe_from_parameters({name: getattr(self, name) for name in PARAMETER_DEFAULTS})
         self._model = airframe_model(setup, self.values(INPUT_NAMES))
+        self._views["model"] = model_block_view(self._model, self._values)
         self._geodesy = flat_geodesy(setup)  # the flat Earth's geodetic outputs; None on a round one
         self._reported_below_ground = False
         self._write_outputs()
         self._report_below_ground(0.0)
 
     def step_model(self, current_time: float, step_size: float) -> None:
-        self._model.step_block(self._values, step_size)  # reads the inputs, writes the outputs
+        self._model.step_block(self._views["model"], step_size)  # reads the inputs, writes the outputs
         if self._geodesy is not None:
-            self._geodesy.write_block(self._values)
+            self._geodesy.write_block(self._views["geodesy"])
         self.below_ground = self._model.below_ground
         if self.below_ground:
             self._report_below_ground(current_time + step_size)

@@ -98,3 +98,5 @@ cdef class RoundEarthAirframeModel:
     cpdef step_block(self, double[::1] values, double h)
     @cython.locals(outputs=tuple, i=Py_ssize_t)
     cpdef write_block(self, double[::1] values)
+
+cpdef block_view(double[::1] values)

@@ -402,3 +402,9 @@ def _restored_round_model(aircraft, initial, planet, origin, inputs, max_interna
     model.state, model.time = state, time
     model._hold_frame()
     return model
+
+
+def block_view(values):
+    """`values`, a values block, as this module's step_block takes it fastest
+    (common/exchange.py: made once per instance)."""
+    return values

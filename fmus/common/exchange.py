@@ -21,6 +21,13 @@ written once. The parameters and the variables of other types stay attributes of
   the facade's class): pythonfmu's getters, `SuiteSlave.values`, the tests, a facade that computes
   by name (the controller) read and write the slot through it.
 
+A typed memoryview asks the object it is given for its buffer and checks its format at every
+call, unless it is given a memoryview of its own module (Cython's memoryview type is each
+module's own): each core module has `block_view(values)`, which makes one, and a facade keeps one
+per core module in its `_views` (made once per instance, kept out of the FMU state: it is a view
+of the block, which the state restores in place) to pass at every step. In plain Python
+`block_view` returns the block itself.
+
 The block is never resized (the export library holds its memory; an array whose buffer is held
 refuses to be) and an FMU state restores it in place.
 """

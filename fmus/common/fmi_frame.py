@@ -137,6 +137,9 @@ class SuiteSlave(Fmi2Slave):
         self._slots: dict[str, int] = {}
         self._real_slots: dict[int, int] = {}
         self._settable_slots = bytearray()
+        # The block as the facade's compiled cores take it (their modules' `block_view`, made once:
+        # common/exchange.py), by the facade's name for each; not part of the FMU state.
+        self._views: dict[str, object] = {}
         self._failure: Optional[str] = None
         self._phase = Phase.INSTANTIATED
         self._largest_step = 0.0  # s, the longest step allowed now (_enter)

@@ -21,3 +21,5 @@ cdef class EnvironmentModel:
     cpdef write_block(self, double[::1] values)
     cpdef _shear_wind(self, double altitude)
     cpdef _publish(self, tuple air, double airspeed)
+
+cpdef block_view(double[::1] values)

@@ -139,3 +139,9 @@ class EnvironmentModel:
                               airspeed / speed_of_sound,  # eq 45
                               0.5 * density * airspeed * airspeed,  # eq 43
                               *self.turbulence.outputs, *self._wind)
+
+
+def block_view(values):
+    """`values`, a values block, as this module's step_block takes it fastest
+    (common/exchange.py: made once per instance)."""
+    return values

@@ -10,7 +10,7 @@ from __future__ import annotations
 from ..common.fmi_frame import SuiteSlave
 from ..common.steps import COMMUNICATION_STEP
 from .atmosphere import MAX_ALTITUDE, MIN_ALTITUDE
-from .core import INPUT_NAMES, OUTPUT_NAMES, EnvironmentModel, EnvironmentParameters
+from .core import INPUT_NAMES, OUTPUT_NAMES, EnvironmentModel, EnvironmentParameters, block_view
 from .parameters import PARAMETER_DEFAULTS, PARAMETERS, environment_from_parameters
 from .turbulence import MIN_FILTER_AIRSPEED
 
@@ -61,6 +61,7 @@ class Environment(SuiteSlave):
             self.declare_output(name, at_start.outputs[name], unit, text)
         self.declare_parameters(PARAMETERS)  # declared once, in the cores (see parameters.py)
         self.exchange_block(INPUT_NAMES, OUTPUT_NAMES)  # the core's order (EnvironmentModel.step_block)
+        self._views["core"] = block_view(self._values)
 
     def initialize_model(self) -> None:
         self._model = EnvironmentModel(environment_from_parameters(
@@ -70,4 +71,4 @@ class Environment(SuiteSlave):
         self._model.write_block(self._values)
 
     def step_model(self, current_time: float, step_size: float) -> None:
-        self._model.step_block(self._values, step_size)  # reads the inputs, writes the outputs
+        self._model.step_block(self._views["core"], step_size)  # reads the inputs, writes the outputs

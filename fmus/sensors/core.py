@@ -577,3 +577,9 @@ class InertialMeasurementUnit:
     def scale_factors(self) -> list[float]:
         """The scale factor K of each axis for this run (-)."""
         return [a.scale_factor for a in self.axes]
+
+
+def block_view(values):
+    """`values`, a values block, as this module's step_block takes it fastest
+    (common/exchange.py: made once per instance)."""
+    return values

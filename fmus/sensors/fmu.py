@@ -14,7 +14,7 @@ Variables (axes x, y, z = body axes FRD):
 from __future__ import annotations
 
 from ..common.fmi_frame import SuiteSlave
-from .core import AXES, InertialMeasurementUnit, block_layout, variable_names
+from .core import AXES, InertialMeasurementUnit, block_layout, block_view, variable_names
 from .parameters import PARAMETER_DEFAULTS, PARAMETERS, SENSORS, imu_from_parameters
 
 _TRUE_TEXT = {"specific_force": "true specific force along body {a} (non-gravitational "
@@ -52,6 +52,7 @@ class Sensors(SuiteSlave):
         self.declare_parameters(PARAMETERS)  # declared once, in core.py (see parameters.py)
         # the core's order (InertialMeasurementUnit.step_block)
         self.exchange_block(*block_layout([(p, a) for p in SENSORS for a in AXES]))
+        self._views["core"] = block_view(self._values)
 
     def initialize_model(self) -> None:
         setup = imu_from_parameters({name: getattr(self, name) for name in PARAMETER_DEFAULTS})
@@ -61,4 +62,4 @@ class Sensors(SuiteSlave):
         self._imu.write_block(self._values)  # the scale factors too
 
     def step_model(self, current_time: float, step_size: float) -> None:
-        self._imu.step_block(self._values, step_size)  # reads the true inputs, writes the outputs
+        self._imu.step_block(self._views["core"], step_size)  # reads the true inputs, writes the outputs
