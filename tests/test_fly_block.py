@@ -14,8 +14,10 @@ Two references, both independent of the block loops:
 from __future__ import annotations
 
 import ctypes
+import importlib.util
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -123,6 +125,17 @@ def reference_stepper(plan, components, bus):
     return step, "reference"
 
 
+def plain_fly_block():
+    """fly_block.py as plain Python, also where the kernels compiled it."""
+    if not fly_block.COMPILED:
+        return fly_block
+    spec = importlib.util.spec_from_file_location("f16sim.orchestrator.cosim._plain_fly_block",
+                                                  Path(fly_block.__file__).with_name("fly_block.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 PATHS = ["in-process", "in-process plain", "fmi", "fmi without C"]
 
 
@@ -130,7 +143,7 @@ PATHS = ["in-process", "in-process plain", "fmi", "fmi without C"]
 def path(request, monkeypatch):
     """The step path, set up as a machine without a compiler (or with F16SIM_KERNELS=plain) has it."""
     if request.param == "in-process plain" and fly_block.COMPILED:
-        monkeypatch.setattr(master, "fly_block", master._plain_fly_block())
+        monkeypatch.setattr(master, "fly_block", plain_fly_block())
     if request.param == "fmi without C":
         monkeypatch.setattr(stepping, "_LIBRARY", None)
         monkeypatch.setattr(native, "c_compiler", lambda: None)
@@ -343,7 +356,7 @@ def fly_toys(make_fmus, native_loop, n_steps=2500, decimation=3, checks=((3, -1.
         flight = stepping.BlockFlight(stepping.SystemStepper(calls, bus, False), **arrays)
         fly = flight.fly
     else:
-        plain = master._plain_fly_block()
+        plain = plain_fly_block()
 
         def fly(first, last):
             return plain.fly(python_step_all, fmus, bus, False, t0, H, first, last, decimation,

@@ -46,6 +46,7 @@ def fly(step_all, entries, bus, jacobi, t0, h, first, last, decimation,
     n_commands = len(command_positions)
     n_checks = len(check_positions)
     n_columns = len(sources)
+    values = bus  # a typed view of the float64 bus where compiled (fly_block.pxd)
     row = state[ROWS]
     for k in range(first, last):
         state[STEP] = k
@@ -54,7 +55,7 @@ def fly(step_all, entries, bus, jacobi, t0, h, first, last, decimation,
         t = t0 + k * h
         j = k - first
         for c in range(n_commands):
-            bus[command_positions[c]] = float(command_values[j, c])  # a Python float, as a profile's
+            values[command_positions[c]] = command_values[j, c]
         recorded = (k + 1) % decimation == 0
         source = bus.copy() if jacobi else bus  # Jacobi: every input sees the values at t
         failed = step_all(entries, source, bus, t, h, recorded)
@@ -68,7 +69,7 @@ def fly(step_all, entries, bus, jacobi, t0, h, first, last, decimation,
             else:
                 nan = False
                 for c in range(n_columns):
-                    value = bus[sources[c]]
+                    value = values[sources[c]]
                     block[c + 1, row] = value
                     nan = nan or value != value
             row += 1
@@ -76,7 +77,7 @@ def fly(step_all, entries, bus, jacobi, t0, h, first, last, decimation,
             if nan and stop_on_nan:
                 return NAN
         for i in range(n_checks):
-            value = bus[check_positions[i]]
+            value = values[check_positions[i]]
             if inclusive[i]:
                 if value <= below[i] or value >= above[i]:
                     state[DETAIL] = i

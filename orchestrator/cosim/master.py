@@ -53,11 +53,11 @@ PROGRESS_STEPS = fly_block.BLOCK_STEPS  # progress is reported after every step 
 # -- the in-process component (the FMI one: fmi_component.py) --------------------------------------
 class InProcessComponent:
     """The FMU's facade class called directly in this process (no FMI binary, no ctypes). The
-    inputs are set and the outputs read as the f16sim export library does for an FMI call (fmus/export):
-    each Real variable is a plain attribute of the facade, set to a Python float. The bus is a
-    list: no numpy scalars reach the facade, and list indexing is the fastest Python has."""
+    inputs are set and the outputs read as the f16sim export library does for an FMI call
+    (fmus/export): in the slots of the facade's values block (fmus/common/exchange.py), copied
+    from and to the bus, a float64 array as through FMI (in_process_stepping.step_all)."""
 
-    bus_kind = "list"
+    bus_kind = "array"
 
     def __init__(self, name: str, model: str):
         self.name = name
@@ -102,14 +102,15 @@ class InProcessComponent:
         if errors:
             raise StepFailure(self.name, errors[-1])
 
-    def bind(self, wiring: Wiring, bus: list) -> None:
+    def bind(self, wiring: Wiring, bus: np.ndarray) -> None:
         self._binding = (wiring, bus)
         s = self.slave
-        first = wiring.live_first
-        live = (wiring.live, tuple(range(first, first + len(wiring.live))))
-        outputs = (wiring.outputs, tuple(range(first, first + len(wiring.outputs))))
+        first, slots = wiring.live_first, s._slots
+        live = (tuple(slots[n] for n in wiring.live), tuple(range(first, first + len(wiring.live))))
+        outputs = (tuple(slots[n] for n in wiring.outputs), tuple(range(first, first + len(wiring.outputs))))
         # What in_process_stepping.step_all needs of this component (its docstring).
-        self.entry = (s, vars(s), s.log_queue, wiring.inputs, tuple(wiring.sources.tolist()), live, outputs)
+        self.entry = (s, in_process_stepping.block_view(s._values), s.log_queue, tuple(slots[n] for n in wiring.inputs),
+                      tuple(wiring.sources.tolist()), live, outputs)
         read_all = _getter(attrgetter, wiring.outputs)
         all_span = slice(wiring.live_first, wiring.live_first + len(wiring.outputs))
 
@@ -565,10 +566,10 @@ def _command_filler(plan: RunPlan, values: np.ndarray) -> Callable[[int, int], N
 def _flight(plan: RunPlan, components: dict[str, Component], bus: Bus, recording: _Recording,
             commands: np.ndarray, interrupted: np.ndarray, checks: tuple):
     """(fly(first, last) -> outcome, refuse(detail), the path in words): the steps of a block
-    flown and checked as fly_block.py says. In-process: fly_block.fly (compiled with the kernels
-    for the list bus) calling in_process_stepping.step_all for all facades. FMUs through FMI:
-    stepping.py's path, stepper.c's f16sim_fly, or without it the plain fly_block.fly making each
-    FMU's calls from Python. refuse(detail) raises the failed component's StepFailure."""
+    flown and checked as fly_block.py says. In-process: fly_block.fly (compiled with the kernels)
+    calling in_process_stepping.step_all for all facades. FMUs through FMI: stepping.py's path,
+    stepper.c's f16sim_fly, or without it fly_block.fly making each FMU's calls from Python.
+    refuse(detail) raises the failed component's StepFailure."""
     ordered = [components[name] for name in plan.order]
     positions, below, above, inclusive = checks
     block = dict(t0=plan.start_time, h=plan.step, decimation=plan.decimation,
@@ -577,41 +578,20 @@ def _flight(plan: RunPlan, components: dict[str, Component], bus: Bus, recording
                  sources=plan.record_sources, block=recording.block, state=recording.state,
                  interrupted=interrupted, stop_on_nan=plan.stop_on_nan)
     if not all(isinstance(c, InProcessComponent) for c in ordered):
-        return fmi_flight(ordered, bus, plan.jacobi, _plain_fly_block().fly, **block)
-    loop = fly_block if type(bus) is list else _plain_fly_block()
+        return fmi_flight(ordered, bus, plan.jacobi, fly_block.fly, **block)
     b = block
-    fixed = (step_all, tuple(c.entry for c in ordered), bus, plan.jacobi, b["t0"], b["h"])
+    bus_view = in_process_stepping.block_view(bus)  # made once per run (in_process_stepping.py)
+    fixed = (step_all, tuple(c.entry for c in ordered), bus_view, plan.jacobi, b["t0"], b["h"])
     rest = (b["decimation"], b["command_positions"], commands, positions, below, above, inclusive,
             b["sources"], recording.gather, recording.block, recording.state, interrupted, b["stop_on_nan"])
-    fly_steps = loop.fly
+    fly_steps = fly_block.fly
 
     def fly(first: int, last: int) -> int:
         return fly_steps(*fixed, first, last, *rest)
 
     def refuse(detail: int) -> None:
         ordered[detail].refused()
-    described = f"in-process, {IN_PROCESS_STEPPING}"
-    if loop is not fly_block and fly_block.COMPILED:
-        described += ", Python block loop"
-    return fly, refuse, described
-
-
-_PLAIN = []
-
-
-def _plain_fly_block():
-    """fly_block.py as plain Python, also where the kernels compiled it (the compiled loop takes
-    the in-process list bus only)."""
-    if not fly_block.COMPILED:
-        return fly_block
-    if not _PLAIN:
-        import importlib.util
-        spec = importlib.util.spec_from_file_location(f"{__package__}._plain_fly_block",
-                                                      Path(__file__).with_name("fly_block.py"))
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-        _PLAIN.append(module)
-    return _PLAIN[0]
+    return fly, refuse, f"in-process, {IN_PROCESS_STEPPING}"
 
 
 def _result(plan: RunPlan, components: dict[str, Component], recording: _Recording,
