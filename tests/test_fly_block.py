@@ -129,8 +129,8 @@ def plain_fly_block():
     """fly_block.py as plain Python, also where the kernels compiled it."""
     if not fly_block.COMPILED:
         return fly_block
-    spec = importlib.util.spec_from_file_location("f16sim.orchestrator.cosim._plain_fly_block",
-                                                  Path(fly_block.__file__).with_name("fly_block.py"))
+    spec = importlib.util.spec_from_file_location("f16sim.orchestrator.cosim._plain_fly_block",  # the source beside master.py
+                                                  Path(master.__file__).with_name("fly_block.py"))
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module

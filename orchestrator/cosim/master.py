@@ -386,7 +386,7 @@ class _Recording:
         self.state = np.zeros(3, dtype=np.intp)  # fly_block.STEP, ROWS, DETAIL
         self.sources = sources
         self.gather = (_getter(itemgetter, sources.tolist()) if list_bus
-                       else lambda bus: bus.take(sources)) if len(sources) else None
+                       else lambda bus: np.take(bus, sources)) if len(sources) else None  # any float64 buffer
 
     @property
     def rows(self) -> int:
