@@ -9,7 +9,7 @@ import math
 
 import pytest
 
-from f16sim.fmus.airframe import round_earth
+from f16sim.fmus.airframe import earth_option, round_earth
 from f16sim.fmus.airframe.aircraft import document_aircraft
 from f16sim.fmus.airframe.aircraft_data import F16_DOCUMENT
 from f16sim.fmus.airframe.core import (DEFAULT_INPUTS, INPUT_NAMES, OUTPUT_NAMES, AirframeModel,
@@ -209,3 +209,35 @@ def test_the_earth_model_picks_the_planet_and_flat_stays_the_flat_core():
     sphere = airframe_from_parameters({"earth_model": "sphere", "earth_rotation_rate": 0.0})
     assert sphere.planet == earth.sphere(rotation_rate=0.0)
     assert isinstance(airframe_model(sphere, DEFAULT_INPUTS), round_earth.RoundEarthAirframeModel)
+
+
+def test_a_flight_across_the_date_line_keeps_y_east_continuous_on_both_earths():
+    """West along the equator from 179.999 W at 200 m/s for 1 s: the longitude passes -pi and
+    comes back as +pi (0.001 deg is 111 m, crossed after about 0.56 s), while x_N, y_E stay the
+    flat coordinates about the start point: y_E falls by V h = 0.2 m a step, with no jump of a
+    full turn (2 pi N = 40 075 km). The flat Earth's mapped longitude (FlatGeodesy) stays in
+    [-pi, pi] the same way. Tolerance 1e-3 m a step: the course drift of a 1 s flight in still
+    air (gravity, a trimless attitude) moves y_E's increment by far less than that."""
+    start = math.radians(-179.999)
+    inputs = _inputs(thrust=15000.0)
+    initial = InitialCondition(airspeed=200.0, psi=-math.pi / 2, z_D=-3000.0)
+    model = round_earth.RoundEarthAirframeModel(DOCUMENT, initial, earth.wgs84(),
+                                                earth.GeodeticOrigin(0.0, start), inputs=inputs)
+    flat = AirframeModel(DOCUMENT, initial, 9.80665, inputs)
+    geodesy = earth_option.FlatGeodesy(earth.GeodeticOrigin(0.0, start), 9.80665)
+    previous, flat_previous = _outputs(model), dict(zip(OUTPUT_NAMES, flat.output_values()))
+    longitudes, flat_longitudes = [previous["longitude"]], []
+    for _ in range(1000):
+        model.step(inputs, 0.001)
+        flat.step(inputs, 0.001)
+        now, flat_now = _outputs(model), dict(zip(OUTPUT_NAMES, flat.output_values()))
+        assert now["y_E"] - previous["y_E"] == pytest.approx(-0.2, abs=1e-3)
+        assert flat_now["y_E"] - flat_previous["y_E"] == pytest.approx(-0.2, abs=1e-3)
+        longitudes.append(now["longitude"])
+        flat_longitudes.append(geodesy.values(flat_now["x_N"], flat_now["y_E"], 3000.0, 0.0, 0.0, 0.0)[1])
+        previous, flat_previous = now, flat_now
+    for trace in (longitudes, flat_longitudes):
+        assert all(-math.pi <= value <= math.pi for value in trace)
+        assert trace[0] < -3.14 and trace[-1] > 3.14  # crossed: from just east of -pi to just west of +pi
+    assert earth.geodetic_to_flat(earth.wgs84(), 0.0, start, 0.0, math.radians(179.999))[1] == pytest.approx(
+        -earth.radii_of_curvature(earth.wgs84(), 0.0)[1] * math.radians(0.002), rel=1e-9)

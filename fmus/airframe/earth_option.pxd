@@ -5,6 +5,7 @@ cimport cython
 from libc cimport math as libm
 
 cdef Py_ssize_t _X_N, _Y_E, _ALTITUDE, _V_NORTH, _FIRST, _GEODETIC_FIRST
+cdef double TWO_PI
 
 cdef class FlatGeodesy:
     cdef public object origin

@@ -38,6 +38,7 @@ ALL_OUTPUT_NAMES: tuple[str, ...] = OUTPUT_NAMES + GEODETIC_OUTPUT_NAMES
 # output's, the first geodetic output's.
 _FIRST = len(INPUT_NAMES)
 _GEODETIC_FIRST = _FIRST + len(OUTPUT_NAMES)
+TWO_PI = 2.0 * math.pi  # a full turn of longitude (rad)
 # Where the flat core's outputs that the geodetic ones derive from are (OUTPUT_NAMES order).
 _X_N, _Y_E, _ALTITUDE, _V_NORTH = (OUTPUT_NAMES.index(n) for n in
                                    ("x_N", "y_E", "altitude", "velocity_north"))
@@ -135,7 +136,7 @@ class FlatGeodesy:
         x_n, y_e (m), altitude (m) and NED velocity (m/s): common/earth.flat_to_geodetic, then
         geodetic_to_ecef and C_en, written out."""
         lat0, lon0, m, n_cos, a, e2 = self._constants
-        lat, lon = lat0 + x_n / m, lon0 + y_e / n_cos
+        lat, lon = lat0 + x_n / m, libm.remainder(lon0 + y_e / n_cos, TWO_PI)  # in [-pi, pi]
         sf, cf, sl, cl = libm.sin(lat), libm.cos(lat), libm.sin(lon), libm.cos(lon)
         n = a / libm.sqrt(1.0 - e2 * sf * sf)
         return (lat, lon, (n + altitude) * cf * cl, (n + altitude) * cf * sl,

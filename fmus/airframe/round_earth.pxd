@@ -12,6 +12,7 @@ from .core cimport (HeldInputs, LoadsAtState, Matrix, MassProperties, State, _ad
                     _rk4_step, matrix_of_quaternion, wind_axes_and_attitude)
 
 cdef Py_ssize_t _N_INPUTS
+cdef double TWO_PI
 
 # The ECI state is a core.pxd `State` (13 doubles, the flat state's layout, so that core.pxd's RK4
 # stages serve it): vx, vy, vz (m/s, ECI); p, q, r (rad/s); q0..q3 (body relative to ECI); x, y, z

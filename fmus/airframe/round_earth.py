@@ -72,6 +72,7 @@ GEODETIC_OUTPUT_NAMES: tuple[str, ...] = (
 )
 _ALL_OUTPUT_NAMES = OUTPUT_NAMES + GEODETIC_OUTPUT_NAMES  # output_values' order
 _N_INPUTS = len(INPUT_NAMES)  # the first output's slot in a values block (common/exchange.py)
+TWO_PI = 2.0 * math.pi  # a full turn of longitude (rad)
 
 
 def quaternion_from_matrix(c11: float, c12: float, c13: float, c21: float, c22: float, c23: float,
@@ -367,7 +368,7 @@ class RoundEarthAirframeModel:
         f_x, f_y, f_z = (fx + at.thrust_x) / m, (fy + at.thrust_y) / m, (fz + at.thrust_z) / m
         # x_N, y_E: common/earth.geodetic_to_flat about the start point, written out.
         x_n = (lat - self._origin_data[0]) * self._origin_data[2]
-        y_e = (lon - self._origin_data[1]) * self._origin_data[3]
+        y_e = libm.remainder(lon - self._origin_data[1], TWO_PI) * self._origin_data[3]  # across the date line
         # ECEF position and Earth-relative velocity: C_ie^T (turned back by theta).
         c, s = libm.cos(omega * self.time), libm.sin(omega * self.time)
         # The attitude relative to NED as a quaternion (unpacked: a C tuple where compiled).

@@ -186,15 +186,16 @@ def flat_to_geodetic(planet: Planet, origin_latitude: float, origin_longitude: f
     latitude (the "Flat Earth to LLA" mapping of MATLAB's Aerospace Blockset, linearised)."""
     m, n = radii_of_curvature(planet, origin_latitude)
     return (origin_latitude + x_north / m,
-            origin_longitude + y_east / (n * math.cos(origin_latitude)))
+            math.remainder(origin_longitude + y_east / (n * math.cos(origin_latitude)), 2.0 * math.pi))
 
 
 def geodetic_to_flat(planet: Planet, origin_latitude: float, origin_longitude: float,
                      latitude: float, longitude: float) -> tuple[float, float]:
-    """(x_N, y_E) (m): the inverse of `flat_to_geodetic`."""
+    """(x_N, y_E) (m): the inverse of `flat_to_geodetic`. The longitude difference is taken in
+    [-pi, pi], so that y_E stays continuous where a flight crosses the date line."""
     m, n = radii_of_curvature(planet, origin_latitude)
     return ((latitude - origin_latitude) * m,
-            (longitude - origin_longitude) * n * math.cos(origin_latitude))
+            math.remainder(longitude - origin_longitude, 2.0 * math.pi) * n * math.cos(origin_latitude))
 
 
 @dataclass(frozen=True)
