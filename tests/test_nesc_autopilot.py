@@ -411,8 +411,8 @@ def test_on_wgs84_the_gnc_model_circles_its_target_at_the_guidance_radius(case):
 
 def test_on_a_round_earth_the_ground_track_is_the_geodetic_one_drawn_once(tmp_path, monkeypatch):
     """An autopilot run on WGS-84 records both the flat coordinates and the latitude and longitude:
-    ground_track.png is listed once and is the latitude-longitude track (x_N, y_E jump by the
-    Earth's circumference where a track crosses the date line, as case 16's does)."""
+    ground_track.png is listed once and is the latitude-longitude track (x_N, y_E are the flat
+    coordinates about the start point, which the ellipsoid's track is not)."""
     from f16sim.orchestrator.io import plots
 
     time = np.linspace(0.0, 10.0, 101)
