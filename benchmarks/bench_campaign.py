@@ -8,7 +8,7 @@ LocalClusters (1 and 2 single-threaded worker processes) are started once and wa
 worker builds its FMU instances in its first run and reuses them after); then the serial path, 1
 worker and 2 workers alternate in every repeat with the same run flown alone (as `f16sim run`
 flies it: fresh FMU instances, the scenario's own recording) and JSBSim's F-16 (the same flight
-time at 1 ms in moderate turbulence, benchmarks/bench_cosim.py), so that machine noise hits all
+time at 1 ms in moderate turbulence, benchmarks/jsbsim_reference.py), so that machine noise hits all
 alike. Reported: medians over the repeats of runs per minute (the campaign's whole wall time:
 scheduling, the runs, writing the results) and the real-time factor per worker it gives (s of
 flight per s of wall per worker), and the 2-worker/1-worker speed-up as the median of per-repeat
@@ -33,7 +33,7 @@ import time
 import tomllib
 from pathlib import Path
 
-from bench_cosim import jsbsim_flight
+from jsbsim_reference import jsbsim_flight
 from timing import machine
 
 from f16sim.fmus.build import build_fmu

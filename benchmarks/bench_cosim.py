@@ -10,9 +10,9 @@ which), monolithic and JSBSim runs alternate so that machine noise hits all alik
 reported, and each ratio is the median of the per-turn ratios. Where the time of a step goes per
 FMU: benchmarks/bench_instructions.py.
 
-JSBSim (pip install 'f16sim[bench]', skipped with a message when missing): its bundled C++ `f16`
-model, trimmed at 10 000 ft and 200 m/s, the same duration at dt = 1 ms, MIL-SPEC Dryden
-turbulence on (moderate); only the stepping loop is timed, as only the run is timed here.
+JSBSim (pip install 'f16sim[bench]', skipped with a message when missing): its F-16 as
+benchmarks/jsbsim_reference.py sets it up, the same duration at the scenario's step; only the
+stepping loop is timed, as only the run is timed here.
 
 --earth wgs84 (or sphere): the same scenario also with the Airframe's earth_model set so, in the
 same turns, and the round Earth's step cost relative to the flat one's (paired runs, per mode).
@@ -24,7 +24,8 @@ import os
 import platform
 import statistics
 import tempfile
-import time
+
+from jsbsim_reference import jsbsim_flight
 
 from f16sim.fmus import kernels
 from f16sim.fmus.build import build_fmu
@@ -43,43 +44,6 @@ def fly(sc, paths, mode, parameters=None, **kw):
     return master.simulate(sc.system, paths, duration=sc.duration, step=sc.step, commands=sc.commands,
                            parameters=parameters or sc.parameters, decimation=sc.decimation,
                            stop_conditions=sc.stop_conditions, mode=mode, **kw)
-
-
-def jsbsim_flight(duration: float, step: float):
-    """A function timing one JSBSim F-16 run of `duration` s at `step` s (wall seconds; the CPU
-    time of each run's loop is appended to its `cpu_times`), or None when jsbsim is not installed."""
-    try:
-        import jsbsim
-    except ImportError:
-        return None
-
-    jsbsim.FGJSBBase().debug_lvl = 0  # no start-up banner
-
-    def run() -> float:
-        fdm = jsbsim.FGFDMExec(None)
-        fdm.set_debug_level(0)
-        fdm.load_model("f16")
-        fdm.set_dt(step)
-        for name, value in {"ic/h-sl-ft": 10000.0, "ic/vt-fps": 200.0 / 0.3048, "ic/alpha-rad": 0.05,
-                            "ic/theta-rad": 0.05}.items():
-            fdm[name] = value
-        fdm.run_ic()
-        fdm["propulsion/set-running"] = -1
-        fdm["fcs/throttle-cmd-norm"] = 0.6
-        fdm["simulation/do_simple_trim"] = 1  # raises if the trim fails
-        fdm["atmosphere/turb-type"] = 3  # MIL-SPEC Dryden
-        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_fps"] = 30.0 * 1852.0 / 3600.0 / 0.3048
-        fdm["atmosphere/turbulence/milspec/severity"] = 4  # probability of exceedance 1e-3: moderate
-        steps = round(duration / step)
-        start, cpu = time.perf_counter(), time.thread_time()
-        for _ in range(steps):
-            fdm.run()
-        run.cpu_times.append(time.thread_time() - cpu)  # the loop's CPU time, for CPU comparisons
-        return time.perf_counter() - start
-
-    run.cpu_times = []
-
-    return run
 
 
 def main() -> None:

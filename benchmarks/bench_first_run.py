@@ -12,8 +12,7 @@ exit: start-up, building or copying the FMUs, flying, writing the run folder and
 
 Beside them, JSBSim's F-16 (pip install 'f16sim[bench]'; skipped with a message when missing)
 flying the same duration at the scenario's step in a child process of its own, whole (start-up,
-model load, trim, flight) and its flight loop alone (bench_cosim.py's set-up: 10 000 ft, 200 m/s,
-moderate Dryden turbulence).
+model load, trim, flight) and its flight loop alone (benchmarks/jsbsim_reference.py's set-up).
 
 The three kinds alternate within each turn, so that machine noise hits all alike; medians over
 the turns are reported with the CPU seconds of the child and its own children (user + system;
@@ -33,31 +32,7 @@ import tempfile
 import time
 from pathlib import Path
 
-JSBSIM_FLIGHT = r"""
-import sys, time
-start = time.perf_counter()
-import jsbsim
-jsbsim.FGJSBBase().debug_lvl = 0
-fdm = jsbsim.FGFDMExec(None)
-fdm.set_debug_level(0)
-fdm.load_model("f16")
-step, duration = float(sys.argv[1]), float(sys.argv[2])
-fdm.set_dt(step)
-for name, value in {"ic/h-sl-ft": 10000.0, "ic/vt-fps": 200.0 / 0.3048, "ic/alpha-rad": 0.05,
-                    "ic/theta-rad": 0.05}.items():
-    fdm[name] = value
-fdm.run_ic()
-fdm["propulsion/set-running"] = -1
-fdm["fcs/throttle-cmd-norm"] = 0.6
-fdm["simulation/do_simple_trim"] = 1
-fdm["atmosphere/turb-type"] = 3
-fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_fps"] = 30.0 * 1852.0 / 3600.0 / 0.3048
-fdm["atmosphere/turbulence/milspec/severity"] = 4
-loop = time.perf_counter()
-for _ in range(round(duration / step)):
-    fdm.run()
-print(time.perf_counter() - loop)
-"""
+JSBSIM_REFERENCE = Path(__file__).with_name("jsbsim_reference.py")
 
 
 def load() -> str:
@@ -118,7 +93,7 @@ def main() -> None:
                 if kind == "cold":
                     said = done.stderr.strip()
             if have_jsbsim:
-                wall, cpu, done = timed([sys.executable, "-c", JSBSIM_FLIGHT, str(sc.step), str(sc.duration)],
+                wall, cpu, done = timed([sys.executable, str(JSBSIM_REFERENCE), str(sc.step), str(sc.duration)],
                                         root, base_env)
                 walls["JSBSim whole"].append(wall)
                 cpus["JSBSim whole"].append(cpu)
