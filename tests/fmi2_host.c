@@ -9,44 +9,26 @@
  * It leaves as a host should: the instance freed (also after a failed call), the library
  * unloaded with dlclose, and a normal return from main, so exit handlers and destructors run.
  */
-#include <dlfcn.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "fmi2Functions.h"
+#include "fmi2_load.h"
 
-static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
-                   fmi2String category, fmi2String message, ...) {
-    (void)env;
-    va_list args;
-    va_start(args, message);
-    fprintf(stderr, "[%s] status %d %s: ", instance, (int)status, category ? category : "");
-    vfprintf(stderr, message, args);
-    fputc('\n', stderr);
-    va_end(args);
-}
-
-#define LOAD(name) \
-    name##TYPE* name = (name##TYPE*)dlsym(library, #name); \
-    if (!name) { fprintf(stderr, "missing symbol %s\n", #name); return 3; }
-
-#define CHECK(call) \
-    do { fmi2Status s_ = (call); \
-         if (s_ > fmi2Warning) { fprintf(stderr, "%s failed: status %d\n", #call, (int)s_); \
-                                 fmi2FreeInstance(c); dlclose(library); return 4; } } while (0)
+/* CALL(fmi2Function, arguments...): the call through the loaded library; on an error, the call
+ * as written ("fmi2DoStep(c, ...) failed: status 3"), the instance freed, exit code 4. */
+#define CALL(function, ...) \
+    do { fmi2Status s_ = fmu.function(__VA_ARGS__); \
+         if (s_ > fmi2Warning) { fprintf(stderr, "%s(%s) failed: status %d\n", #function, #__VA_ARGS__, (int)s_); \
+                                 fmu.fmi2FreeInstance(c); fmi2_unload(&fmu); return 4; } } while (0)
 
 int main(int argc, char** argv) {
     if (argc < 6) {
         fprintf(stderr, "usage: %s BINARY RESOURCE_URI GUID STEPS STEP_SIZE [in:VR=V] [out:VR]\n", argv[0]);
         return 2;
     }
-    void* library = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-    if (!library) { fprintf(stderr, "dlopen: %s\n", dlerror()); return 3; }
-    LOAD(fmi2Instantiate) LOAD(fmi2SetupExperiment) LOAD(fmi2EnterInitializationMode)
-    LOAD(fmi2ExitInitializationMode) LOAD(fmi2SetReal) LOAD(fmi2GetReal) LOAD(fmi2DoStep)
-    LOAD(fmi2Terminate) LOAD(fmi2FreeInstance)
+    Fmi2Library fmu;
+    if (fmi2_load(&fmu, argv[1]) != 0) return 3;
 
     long steps = atol(argv[4]);
     double h = atof(argv[5]);
@@ -69,23 +51,23 @@ int main(int argc, char** argv) {
         }
     }
 
-    fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
-    fmi2Component c = fmi2Instantiate("c_host", fmi2CoSimulation, argv[3], argv[2], &callbacks,
+    fmi2CallbackFunctions callbacks = fmi2_callbacks(NULL);
+    fmi2Component c = fmu.fmi2Instantiate("c_host", fmi2CoSimulation, argv[3], argv[2], &callbacks,
                                       fmi2False, fmi2True);
     if (!c) { fprintf(stderr, "fmi2Instantiate returned NULL\n"); return 4; }
-    CHECK(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
-    CHECK(fmi2EnterInitializationMode(c));
-    if (n_in) CHECK(fmi2SetReal(c, in_vr, n_in, in_value));
-    CHECK(fmi2ExitInitializationMode(c));
+    CALL(fmi2SetupExperiment, c, fmi2False, 0.0, 0.0, fmi2False, 0.0);
+    CALL(fmi2EnterInitializationMode, c);
+    if (n_in) CALL(fmi2SetReal, c, in_vr, n_in, in_value);
+    CALL(fmi2ExitInitializationMode, c);
     for (long k = 0; k < steps; ++k) {
-        if (n_in) CHECK(fmi2SetReal(c, in_vr, n_in, in_value));
-        CHECK(fmi2DoStep(c, (double)k * h, h, fmi2True));
+        if (n_in) CALL(fmi2SetReal, c, in_vr, n_in, in_value);
+        CALL(fmi2DoStep, c, (double)k * h, h, fmi2True);
     }
-    if (n_out) CHECK(fmi2GetReal(c, out_vr, n_out, out_value));
+    if (n_out) CALL(fmi2GetReal, c, out_vr, n_out, out_value);
     for (size_t i = 0; i < n_out; ++i) printf("%u %.17g\n", (unsigned)out_vr[i], out_value[i]);
-    CHECK(fmi2Terminate(c));
-    fmi2FreeInstance(c);
-    if (free_twice) fmi2FreeInstance(c);
-    dlclose(library);
+    CALL(fmi2Terminate, c);
+    fmu.fmi2FreeInstance(c);
+    if (free_twice) fmu.fmi2FreeInstance(c);
+    fmi2_unload(&fmu);
     return 0;
 }

@@ -9,14 +9,11 @@
  * (Python) is ended by the exit handlers on a thread other than the one that started it.
  * Exit codes: 0 ok, 2 usage, 4 an FMU failed (its thread says which call).
  */
-#include <dlfcn.h>
 #include <pthread.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
-#include <string.h>
 
-#include "fmi2Functions.h"
+#include "fmi2_load.h"
 
 typedef struct {
     const char* binary;
@@ -29,50 +26,30 @@ typedef struct {
 
 static pthread_barrier_t start_together;
 
-static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
-                   fmi2String category, fmi2String message, ...) {
-    (void)env;
-    if (status == fmi2OK) return;
-    va_list args;
-    va_start(args, message);
-    fprintf(stderr, "[%s] status %d %s: ", instance, (int)status, category ? category : "");
-    vfprintf(stderr, message, args);
-    fputc('\n', stderr);
-    va_end(args);
-}
+static const fmi2Status LOGGED_FROM = fmi2Warning;  /* the instances run with logging off */
 
 #define FAIL(what) do { fprintf(stderr, "%s: %s failed\n", job->binary, what); job->failed = 1; goto done; } while (0)
 
 static void* run(void* argument) {
     Job* job = argument;
     pthread_barrier_wait(&start_together);
-    void* library = dlopen(job->binary, RTLD_NOW | RTLD_LOCAL);
-    if (!library) {
-        fprintf(stderr, "dlopen: %s\n", dlerror());
+    Fmi2Library fmu;
+    if (fmi2_load(&fmu, job->binary) != 0) {
         job->failed = 1;
         return NULL;
     }
-    fmi2InstantiateTYPE* instantiate = (fmi2InstantiateTYPE*)dlsym(library, "fmi2Instantiate");
-    fmi2SetupExperimentTYPE* setup = (fmi2SetupExperimentTYPE*)dlsym(library, "fmi2SetupExperiment");
-    fmi2EnterInitializationModeTYPE* enter = (fmi2EnterInitializationModeTYPE*)dlsym(library, "fmi2EnterInitializationMode");
-    fmi2ExitInitializationModeTYPE* exit_init = (fmi2ExitInitializationModeTYPE*)dlsym(library, "fmi2ExitInitializationMode");
-    fmi2DoStepTYPE* do_step = (fmi2DoStepTYPE*)dlsym(library, "fmi2DoStep");
-    fmi2TerminateTYPE* terminate = (fmi2TerminateTYPE*)dlsym(library, "fmi2Terminate");
-    fmi2FreeInstanceTYPE* free_instance = (fmi2FreeInstanceTYPE*)dlsym(library, "fmi2FreeInstance");
-    fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
-    fmi2Component c = NULL;
-    if (!(instantiate && setup && enter && exit_init && do_step && terminate && free_instance)) FAIL("dlsym");
-    c = instantiate("thread", fmi2CoSimulation, job->guid, job->resources, &callbacks, fmi2False, fmi2False);
+    fmi2CallbackFunctions callbacks = fmi2_callbacks(&LOGGED_FROM);
+    fmi2Component c = fmu.fmi2Instantiate("thread", fmi2CoSimulation, job->guid, job->resources, &callbacks, fmi2False, fmi2False);
     if (!c) FAIL("fmi2Instantiate");
-    if (setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) > fmi2Warning) FAIL("fmi2SetupExperiment");
-    if (enter(c) > fmi2Warning) FAIL("fmi2EnterInitializationMode");
-    if (exit_init(c) > fmi2Warning) FAIL("fmi2ExitInitializationMode");
+    if (fmu.fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) > fmi2Warning) FAIL("fmi2SetupExperiment");
+    if (fmu.fmi2EnterInitializationMode(c) > fmi2Warning) FAIL("fmi2EnterInitializationMode");
+    if (fmu.fmi2ExitInitializationMode(c) > fmi2Warning) FAIL("fmi2ExitInitializationMode");
     for (long k = 0; k < job->steps; ++k)
-        if (do_step(c, (double)k * job->h, job->h, fmi2True) > fmi2Warning) FAIL("fmi2DoStep");
-    if (terminate(c) > fmi2Warning) FAIL("fmi2Terminate");
+        if (fmu.fmi2DoStep(c, (double)k * job->h, job->h, fmi2True) > fmi2Warning) FAIL("fmi2DoStep");
+    if (fmu.fmi2Terminate(c) > fmi2Warning) FAIL("fmi2Terminate");
 done:
-    if (c) free_instance(c);
-    dlclose(library);
+    if (c) fmu.fmi2FreeInstance(c);
+    fmi2_unload(&fmu);
     return NULL;
 }
 
