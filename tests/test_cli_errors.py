@@ -14,20 +14,9 @@ from importlib.metadata import version
 from pathlib import Path
 
 import pytest
+from short_runs import tiny_toml
 from f16sim.orchestrator.scenario import schema as scenario
 from f16sim.orchestrator.scenario.profiles import ScenarioError
-
-# 0.2 s of the document set-up with an elevator doublet: enough to write a run folder.
-TINY = """
-name = "{name}"
-duration = 0.2
-base_commands = "document"
-[commands.elevator_deg]
-type = "doublet"
-start = 0.05
-width = 0.05
-amplitude = 1.0
-"""
 
 
 def f16sim(*args, cwd: Path | None = None, env: dict | None = None) -> subprocess.CompletedProcess:
@@ -78,7 +67,7 @@ def test_an_unknown_fmu_name_is_one_line_listing_the_fmus(tmp_path, command):
 
 
 def test_an_out_folder_that_cannot_be_created_is_refused_before_the_run(tmp_path):
-    (tmp_path / "tiny.toml").write_text(TINY.format(name="tiny"))
+    (tmp_path / "tiny.toml").write_text(tiny_toml("tiny"))
     (tmp_path / "a-file").write_text("")
     start = time.perf_counter()
     p = f16sim("run", tmp_path / "tiny.toml", "--out", tmp_path / "a-file" / "run", "--mode", "monolithic")
@@ -90,7 +79,7 @@ def test_an_out_folder_that_cannot_be_created_is_refused_before_the_run(tmp_path
 
 def test_out_replaces_a_previous_run_of_the_same_scenario_whole_and_refuses_anything_else(tmp_path):
     for name in ("alpha", "bravo"):
-        (tmp_path / f"{name}.toml").write_text(TINY.format(name=name))
+        (tmp_path / f"{name}.toml").write_text(tiny_toml(name))
     out = tmp_path / "run"
     p = f16sim("run", tmp_path / "alpha.toml", "--out", out, "--mode", "monolithic")
     assert p.returncode == 0, p.stderr
@@ -167,7 +156,7 @@ def test_the_first_fmi_run_says_it_copies_an_fmu_and_the_next_one_does_not(tmp_p
 
     from fmu_harness import built_fmu
 
-    (tmp_path / "tiny.toml").write_text(TINY.format(name="tiny"))
+    (tmp_path / "tiny.toml").write_text(tiny_toml("tiny"))
     build_dir = tmp_path / "fmus"
     build_dir.mkdir()
     for model in ("Actuators", "Environment", "Sensors"):  # up to date: copies of the session's builds

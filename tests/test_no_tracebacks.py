@@ -16,7 +16,8 @@ from f16sim.orchestrator.analysis.trim import FlightCondition, TrimError, trim
 from f16sim.orchestrator.campaign import client as campaign_client
 from f16sim.orchestrator.scenario import schema as scenario
 from f16sim.orchestrator.scenario.values import ScenarioError
-from test_cli_errors import TINY, f16sim, one_line_error
+from short_runs import tiny_toml
+from test_cli_errors import f16sim, one_line_error
 
 MATHTEXT = r"x$\frac{a}{b$"  # an unbalanced mathtext expression: matplotlib's parser refuses it
 MATHTEXT_NAME = "x$^{a$"  # the same for a scenario name, which may not hold a backslash
@@ -69,7 +70,7 @@ def test_plot_of_a_run_json_of_the_wrong_types_is_one_line_naming_the_key(tmp_pa
 def test_run_out_on_a_folder_with_such_a_run_json_refuses_and_deletes_nothing(tmp_path):
     folder = _run_folder(tmp_path / "run", json.dumps({"scenario": ["tiny"]}))
     path = tmp_path / "tiny.toml"
-    path.write_text(TINY.format(name="tiny"))
+    path.write_text(tiny_toml("tiny"))
     # Refused by the output-folder policy already (run.json is not in a manifest of the suite's),
     # before its content is read: one line, nothing deleted.
     one_line_error(f16sim("run", path, "--out", folder), 2, f"--out {folder}: not empty and not a run folder")
@@ -84,7 +85,7 @@ def test_a_run_json_nested_deeper_than_the_json_decoder_recurses_is_not_a_record
     p = f16sim("plot", folder)
     assert p.returncode == 0 and "Traceback" not in p.stderr, p.stderr
     path = tmp_path / "tiny.toml"
-    path.write_text(TINY.format(name="tiny"))
+    path.write_text(tiny_toml("tiny"))
     # plot recorded its plots as a run of the folder's own name: refused for another scenario
     one_line_error(f16sim("run", path, "--out", folder), 2, "replaces only a previous run of the same scenario")
 
@@ -93,7 +94,7 @@ def test_a_run_json_nested_deeper_than_the_json_decoder_recurses_is_not_a_record
 
 def test_a_scenario_name_and_a_unit_that_read_as_mathtext_are_drawn_as_written(tmp_path):
     path = tmp_path / "math.toml"
-    path.write_text(TINY.format(name=MATHTEXT_NAME))
+    path.write_text(tiny_toml(MATHTEXT_NAME))
     from fmu_harness import built_fmu
 
     out = tmp_path / "out"

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from short_runs import tiny_toml
 from f16sim.orchestrator.cli import main
 from f16sim.orchestrator.io.outputs import MANIFEST, OutputFolder, OutputFolderError
 from f16sim.orchestrator.scenario import schema as scenario
@@ -41,16 +42,6 @@ def test_ordinary_names_are_names(name):
 # Every --out: what is there and not the suite's is never replaced; a wrong kind of path is one
 # line and exit 2.
 
-TINY = """
-name = "{name}"
-duration = {duration}
-base_commands = "document"
-[commands.elevator_deg]
-type = "doublet"
-start = 0.05
-width = 0.05
-amplitude = 1.0
-"""
 TRIM = ["--airspeed", "200", "--altitude", "1000"]
 
 
@@ -74,7 +65,7 @@ def refused(capsys, argv: list, *words: str) -> str:
 def test_a_run_folder_with_the_users_files_beside_a_run_of_the_same_scenario_is_refused(tmp_path, capsys):
     """A folder holding run.json of the same scenario beside the user's holiday.png and
     timeseries.mat: the suite wrote none of them (no manifest), so nothing is removed."""
-    (tmp_path / "alpha.toml").write_text(TINY.format(name="alpha", duration=0.2))
+    (tmp_path / "alpha.toml").write_text(tiny_toml("alpha"))
     out = tmp_path / "mine"
     out.mkdir()
     (out / "run.json").write_text(json.dumps({"scenario": {"name": "alpha"}}))
@@ -89,7 +80,7 @@ def test_a_run_folder_with_the_users_files_beside_a_run_of_the_same_scenario_is_
 def test_a_run_folder_the_suite_wrote_is_replaced_only_while_it_holds_nothing_else(tmp_path, capsys):
     """The suite's own run folder is replaced (its manifest lists every file); a file the user
     added, or a listed file the user changed, makes it refused, everything kept."""
-    (tmp_path / "alpha.toml").write_text(TINY.format(name="alpha", duration=0.2))
+    (tmp_path / "alpha.toml").write_text(tiny_toml("alpha"))
     out = tmp_path / "run"
     argv = ["run", tmp_path / "alpha.toml", "--out", out, "--mode", "monolithic", "--no-plots"]
     assert main([str(a) for a in argv]) == 0
@@ -145,7 +136,7 @@ def test_linearize_replaces_its_own_folder_and_refuses_a_run_folder(tmp_path, ca
     assert main(["linearize", *TRIM, "--out", str(out)]) == 0  # its own: replaced
     assert snapshot(out).keys() == first.keys()
     capsys.readouterr()
-    (tmp_path / "alpha.toml").write_text(TINY.format(name="alpha", duration=0.2))
+    (tmp_path / "alpha.toml").write_text(tiny_toml("alpha"))
     run = tmp_path / "run"
     assert main(["run", str(tmp_path / "alpha.toml"), "--out", str(run), "--mode", "monolithic", "--no-plots"]) == 0
     capsys.readouterr()
@@ -358,7 +349,7 @@ def test_a_damaged_metrics_table_reads_back_in_one_clear_line(tmp_path):
 def test_plot_never_replaces_a_png_the_suite_did_not_write(tmp_path, capsys):
     """`f16sim plot` draws aside and moves each plot in: the user's own states.png in the run
     folder is kept and the command says so; without it, the plots land and are recorded."""
-    (tmp_path / "alpha.toml").write_text(TINY.format(name="alpha", duration=0.2))
+    (tmp_path / "alpha.toml").write_text(tiny_toml("alpha"))
     out = tmp_path / "run"
     assert main(["run", str(tmp_path / "alpha.toml"), "--out", str(out), "--mode", "monolithic", "--no-plots"]) == 0
     capsys.readouterr()
