@@ -10,6 +10,7 @@ import gc
 import math
 import os
 import socket
+import tempfile
 import threading
 import time
 import traceback
@@ -29,6 +30,9 @@ except ImportError:  # pragma: no cover - distributed is a dependency; the seria
     WorkerPlugin = object
 
 
+SCENARIOS_KEPT = 4  # campaigns interleaved on one cluster, each loading its scenario once
+
+
 class WorkerCache:
     """What one process keeps between the runs it flies: the job's scenario (loaded once), the
     built FMUs and their instances. One run at a time per process: the instances are not for
@@ -40,13 +44,20 @@ class WorkerCache:
         self.scenarios: dict[str, scenarios.Scenario] = {}  # the job's scenario key -> the Scenario
         self.fmu_paths: dict[tuple[str, str], Path] = {}  # (model, source digest) -> the built .fmu
         self.instances: dict[tuple[str, str, str], FmiComponent] = {}  # (instance, model, digest)
+        self.unpacked: dict[tuple[str, str, str], Path] = {}  # the same key -> its unpacked FMU folder
+        self._unpack_root: tempfile.TemporaryDirectory | None = None
         self.totals = {"instantiated": 0, "runs": 0}  # this process's, for the tests and the record
 
     def scenario(self, job: dict) -> scenarios.Scenario:
-        sc = self.scenarios.get(job["scenario_key"])
+        """The job's scenario, loaded once; the SCENARIOS_KEPT last jobs' are kept, so that a worker
+        serving campaign after campaign (each its own seed: its own key) stays the same size."""
+        key = job["scenario_key"]
+        sc = self.scenarios.pop(key, None)
         if sc is None:
             sc = scenarios.from_dict(job["source"], Path(job["base_dir"]), job["name"])
-            self.scenarios[job["scenario_key"]] = sc
+        self.scenarios[key] = sc  # the newest last
+        while len(self.scenarios) > SCENARIOS_KEPT:
+            del self.scenarios[next(iter(self.scenarios))]
         return sc
 
     def components(self, system, job: dict) -> dict[str, FmiComponent]:
@@ -67,13 +78,31 @@ class WorkerCache:
                 path = self.fmu_paths[(model, digest)] = built.path
             key = (name, model, digest)
             if key not in self.instances:
-                self.instances[key] = FmiComponent(name, path)
+                self.instances[key] = FmiComponent(name, self._unpacked_folder(key, path))
                 self.totals["instantiated"] += 1
                 created = True
             components[name] = self.instances[key]
         if created:
             self._freeze_long_lived()
         return components
+
+    def _unpacked_folder(self, key: tuple[str, str, str], fmu: Path) -> Path:
+        """The folder instance `key` is instantiated from: the .fmu unpacked once per process and kept
+        until the process ends. An instance made again (the serial path's next campaign, after a
+        failed run) then loads the binary and the Python modules it already loaded, from the same
+        path; a new folder each time would map another copy of each, which cannot be unloaded (its
+        Python extension modules), a few hundred kB a time for the process's life. One folder per
+        instance, not per model: two instances of one model keep their own binaries, as
+        FmiComponent's own unpacking gives them."""
+        folder = self.unpacked.get(key)
+        if folder is None:
+            from fmpy import extract  # fmpy: only where an FMU runs
+
+            if self._unpack_root is None:  # removed at the process's exit (its finaliser)
+                self._unpack_root = tempfile.TemporaryDirectory(prefix="f16sim-campaign-")
+            folder = Path(extract(str(fmu), str(Path(self._unpack_root.name) / str(len(self.unpacked)))))
+            self.unpacked[key] = folder
+        return folder
 
     @staticmethod
     def _freeze_long_lived() -> None:
