@@ -52,10 +52,11 @@ def test_a_worker_keeps_nothing_per_run_or_per_campaign(tmp_path):
     run_one as a worker calls it, the records dropped as the client drops them once written. First
     enough campaigns to fill what a worker keeps by design (its instances; the scenarios of the
     last SCENARIOS_KEPT jobs); then, over 20 more campaigns, 200 runs, the memory traced by
-    tracemalloc must grow by less than 64 bytes a run: a tenth of the smallest thing a run makes
-    that a leak would keep (its record, whose dictionaries alone are asserted larger than 640
-    bytes; a scenario kept per campaign is tens of kB). 64 bytes a run leaves room for what the
-    last run's objects hold when the memory is read (some 6 kB, whatever the number of runs)."""
+    tracemalloc may grow by 24 kB, what the last run's objects and the allocator's free lists
+    hold when the memory is read (6 to 15 kB measured, whatever the number of runs), and 32 bytes
+    a run: a twentieth of the smallest thing a run makes that a leak would keep (its record,
+    whose dictionaries alone are asserted larger than 640 bytes; a scenario kept per campaign is
+    tens of kB: 316 kB over these 200 runs when a worker kept one per campaign)."""
     build_dir = _build_dir()
     data = _tiny_campaign(0.02, 10)  # 20 steps: what is measured is what a run leaves, not its flight
     sc = scenario.from_dict(data)
@@ -84,7 +85,7 @@ def test_a_worker_keeps_nothing_per_run_or_per_campaign(tmp_path):
         tracemalloc.stop()
     runs = campaigns * 10
     assert record_size > 640, record_size
-    assert grown < 64 * runs, f"{grown} bytes over {runs} runs ({grown / runs:.0f} a run)"
+    assert grown < 24 * 1024 + 32 * runs, f"{grown} bytes over {runs} runs ({grown / runs:.0f} a run)"
 
 
 def _mapped_libraries() -> set[str]:
