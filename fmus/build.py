@@ -141,6 +141,24 @@ def _parsed(path: Path) -> ast.Module:
         return ast.parse(path.read_bytes(), str(path))
 
 
+# The relative imports of each source, kept while the file is unchanged (its size and modification
+# time): a run announces its builds and then builds, each digesting every FMU's sources.
+_IMPORTS: dict[tuple[Path, int, int], list[tuple[int, list[str]]]] = {}
+
+
+def _relative_imports(path: Path) -> list[tuple[int, list[str]]]:
+    """(level, the names it imports or the first part of its module) of each relative
+    `from ... import` of the source `path`."""
+    stat = path.stat()
+    key = (path, stat.st_size, stat.st_mtime_ns)
+    if key not in _IMPORTS:
+        _IMPORTS[key] = [(node.level, [a.name for a in node.names] if node.module is None
+                          else [node.module.split(".")[0]])
+                         for node in ast.walk(_parsed(path))
+                         if isinstance(node, ast.ImportFrom) and node.level > 0]
+    return _IMPORTS[key]
+
+
 def libraries(folder: str, source_root: Path = FMUS_DIR) -> list[str]:
     """The library folders under fmus/ (packages that are neither fmus/common nor an FMU's folder,
     fmus/daveml for instance) that the modules of `folder` import by a relative import reaching
@@ -153,10 +171,9 @@ def libraries(folder: str, source_root: Path = FMUS_DIR) -> list[str]:
         package = pending.pop()
         for path in sorted((source_root / package).rglob("*.py")):
             depth = len(path.relative_to(source_root).parts) - 1  # packages between fmus/ and the file
-            for node in ast.walk(_parsed(path)):
-                if not isinstance(node, ast.ImportFrom) or node.level != depth + 1:
-                    continue  # absolute, or relative within the package
-                names = [a.name for a in node.names] if node.module is None else [node.module.split(".")[0]]
+            for level, names in _relative_imports(path):
+                if level != depth + 1:
+                    continue  # relative within the package
                 for name in names:
                     if (name != COMMON and name not in fmu_folders and name not in found
                             and (source_root / name / "__init__.py").is_file()):
