@@ -45,6 +45,7 @@ import ast
 import hashlib
 import json
 import os
+import py_compile
 import re
 import shutil
 import subprocess
@@ -528,6 +529,8 @@ def _finish_archive(fmu: Path, name: str, library: ExportLibrary, requirements: 
         here = f"binaries/{_this_platform()}/"
         keep = lambda filename: not filename.startswith("binaries/") or filename.startswith(here)  # noqa: E731
         added = {}
+    added |= _bytecode({info.filename: data for info, data in entries
+                        if info.filename.startswith("resources/") and info.filename.endswith(".py")})
     with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
         for info, data in entries:
             if not keep(info.filename):
@@ -543,6 +546,25 @@ def _finish_archive(fmu: Path, name: str, library: ExportLibrary, requirements: 
             info = zipfile.ZipInfo(filename, date_time=time.localtime(time.time())[:6])
             info.external_attr = 0o755 << 16 if filename.endswith(".so") else 0o644 << 16
             z.writestr(info, data, zipfile.ZIP_DEFLATED)
+
+
+def _bytecode(sources: dict[str, bytes]) -> dict[str, bytes]:
+    """The bytecode of each Python source of an FMU (archive name -> source), as the archive names
+    of their __pycache__ files: a host unpacks an FMU into a new folder each time it loads it, where
+    every module would otherwise be compiled again at each import. Checked hash-based files (PEP
+    552): the interpreter uses one only if the source's hash is the one it records, whatever the
+    unpacked files' dates; an interpreter of another version finds none of its own and compiles the
+    source, as without them."""
+    added = {}
+    with tempfile.TemporaryDirectory(prefix="f16sim_bytecode_") as tmp:
+        for filename, source in sources.items():
+            path = Path(tmp) / filename
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_bytes(source)
+            cached = Path(py_compile.compile(str(path), dfile=filename, doraise=True,
+                                             invalidation_mode=py_compile.PycInvalidationMode.CHECKED_HASH))
+            added[Path(filename).parent.joinpath("__pycache__", cached.name).as_posix()] = cached.read_bytes()
+    return added
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -25,7 +25,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.io import savemat
 
 from ..cosim.master import RunResult
 from .outputs import OutputFolder, OutputFolderError, disk_full, is_disk_full  # noqa: F401 (re-exported)
@@ -103,6 +102,13 @@ def write_run(folder: Path, result: RunResult, info: dict) -> Path:
     return output.path
 
 
+def _savemat(*args, **kwargs) -> None:
+    """scipy.io.savemat, imported when a file is written: scipy.io brings scipy.sparse (about
+    0.1 s), which a run needs only once its flight has ended, while its plots are being drawn."""
+    from scipy.io import savemat
+    savemat(*args, **kwargs)
+
+
 def write_timeseries(output: OutputFolder, result: RunResult) -> None:
     """timeseries.csv and timeseries.mat into the folder, each noted in its manifest before its
     first byte. A full disk raises DiskFull naming the file, what was written, what was needed and
@@ -114,7 +120,7 @@ def write_timeseries(output: OutputFolder, result: RunResult) -> None:
     # which runs without the GIL, while the CSV's float formatting holds it.
     failure = None
     with ThreadPoolExecutor(max_workers=1) as mat_writer:
-        mat = mat_writer.submit(savemat, mat_path,
+        mat = mat_writer.submit(_savemat, mat_path,
                                 {"time": result.time, **{mat_name(n): result.signals[n] for n in names}},
                                 do_compression=True)
         written = _RowCount()
