@@ -12,7 +12,7 @@ from typing import Callable, Protocol
 
 import numpy as np
 
-Bus = "np.ndarray | list[float]"  # a run's bus: a float64 array (FMI, in-process) or a list
+Bus = "np.ndarray"  # a run's bus: a float64 array (FMI and in-process)
 
 
 class StepFailure(RuntimeError):
@@ -27,7 +27,7 @@ class StepFailure(RuntimeError):
 class Wiring:
     """Where one component's values live during a run (worked out by `master.RunPlan`).
 
-    The bus is one vector (of the components' `bus_kind`) of the commands, then of each
+    The bus is one float64 vector of the commands, then of each
     component's `outputs` in one piece from live_first: first its live outputs (what others read,
     what stop conditions watch), then those only recorded. So one read of the outputs serves both:
     after a step the component writes bus[live_first : live_first + len(live)] (a step not
@@ -48,17 +48,14 @@ class Wiring:
 class Component(Protocol):
     """What the master needs of a component: an FMU through FMI or its facade class in this process.
 
-    `bus_kind` is the bus the component binds to: "array" (a float64 numpy array, which an FMU
-    reads and writes in place through its address, and the in-process master copies to and from
-    the facades' values blocks) or "list" (a Python list of floats, which
-    Python code indexes fastest). `bind` prepares the hot loop on a run's bus: it leaves what the
+    The bus is a float64 numpy array, which an FMU reads and writes in place through its address
+    and the in-process master copies to and from the facades' values blocks. `bind` prepares the hot loop on a run's bus: it leaves what the
     mode's step path needs of the component (an FMU's calls, a facade's entry), and
     read_outputs(), which writes all its outputs into the bus (after initialisation, or for a
     sample taken off the recording grid).
     """
 
     name: str
-    bus_kind: str  # "array" or "list"
     read_outputs: Callable[[], None]
 
     def real_outputs(self) -> list[str]: ...

@@ -46,7 +46,6 @@ class FmiComponent:
     """An FMU through fmpy's FMI binding: fmpy instantiates and initialises it; a step calls the
     library's fmi2SetReal, fmi2DoStep and fmi2GetReal directly, from the C stepper or from Python."""
 
-    bus_kind = "array"
 
     def __init__(self, name: str, fmu_path: Path):
         from .fmu_instance import FmuError, FmuInstance  # fmpy: only where an FMU runs, not to validate a scenario

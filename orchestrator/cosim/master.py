@@ -28,7 +28,7 @@ import signal
 import threading
 import time
 from dataclasses import dataclass, field
-from operator import attrgetter, itemgetter
+from operator import attrgetter
 from pathlib import Path
 from typing import Callable, NoReturn
 
@@ -57,7 +57,6 @@ class InProcessComponent:
     (fmus/export): in the slots of the facade's values block (fmus/common/exchange.py), copied
     from and to the bus, a float64 array as through FMI (in_process_stepping.step_all)."""
 
-    bus_kind = "array"
 
     def __init__(self, name: str, model: str):
         self.name = name
@@ -360,14 +359,11 @@ class RunPlan:
 
     def bind(self, components: dict[str, Component]) -> tuple[Bus, "_Recording"]:
         """The bus and the record block, allocated once, and every component bound to them."""
-        kinds = {components[name].bus_kind for name in self.order}
-        if len(kinds) > 1:
-            raise ValueError(f"components of bus kinds {sorted(kinds)} cannot share one bus")
         rows, columns = record_rows(self.n_steps, self.decimation), len(self.record_sources)
         check_memory(f"recording {rows} samples of {columns} signals", record_need(columns).of(rows),
                      "record every n-th step (decimation) or fewer signals")
-        bus = [0.0] * self.bus_size if kinds == {"list"} else np.zeros(self.bus_size)
-        recording = _Recording(rows, self.record_sources, kinds == {"list"})
+        bus = np.zeros(self.bus_size)
+        recording = _Recording(rows, self.record_sources)
         for name in self.order:
             components[name].bind(self.wiring[name], bus)
         return bus, recording
@@ -380,13 +376,13 @@ class _Recording:
     stepper.c's f16sim_fly) or here (`store`: the first sample and one off the grid);
     `state[fly_block.ROWS]` counts the samples, shared with the block loops."""
 
-    def __init__(self, n_rows: int, sources: np.ndarray, list_bus: bool):
+    def __init__(self, n_rows: int, sources: np.ndarray):
         # np.empty: the memory of rows never written (a run that stops early) is never touched.
         self.block = np.empty((len(sources) + 1, n_rows))  # row 0: time
         self.state = np.zeros(3, dtype=np.intp)  # fly_block.STEP, ROWS, DETAIL
         self.sources = sources
-        self.gather = (_getter(itemgetter, sources.tolist()) if list_bus
-                       else lambda bus: np.take(bus, sources)) if len(sources) else None  # any float64 buffer
+        # np.take: the bus, or the in-process view of it (in_process_stepping.block_view)
+        self.gather = (lambda bus: np.take(bus, sources)) if len(sources) else None
 
     @property
     def rows(self) -> int:
@@ -474,7 +470,7 @@ def _loop(plan: RunPlan, components: dict[str, Component], bus: Bus,
     if python_checks:
         stepping += ", stop checks in Python every step"
     readers = [components[name].read_outputs for name in plan.order]
-    value_at = bus.item if isinstance(bus, np.ndarray) else bus.__getitem__
+    value_at = bus.item
     progress, state = plan.progress, recording.state
     fill = _command_filler(plan, commands)
 
